@@ -80,13 +80,13 @@ def format_identification(results) -> str:
     return "\n".join(lines)
 
 
-def write_all(update_result, identifications, out: Path) -> None:
+def write_all(update_result, identifications, out: Path, inputs=()) -> None:
     """Write the updating and identification outputs into ``out`` atomically."""
     from fe_update.identify.report import write_report
     from fe_update.outputs import staged_folder
     from fe_update.report import write_update_outputs
 
-    with staged_folder(out) as tmp:
+    with staged_folder(out, inputs) as tmp:
         write_update_outputs(update_result, tmp)
         if identifications:
             folder = tmp / "identification"
@@ -99,7 +99,7 @@ def write_all(update_result, identifications, out: Path) -> None:
 
 
 def run(args) -> int:
-    from fe_update.updating.cli import calibrate_from_args, format_summary
+    from fe_update.updating.cli import calibrate_from_args, format_summary, input_paths
 
     if not 10 <= args.particles <= 200_000:
         raise InputError(f"--particles: {args.particles} is invalid; expected 10..200000")
@@ -110,7 +110,7 @@ def run(args) -> int:
         identifications = identify_all_runs(workbook, res.updated_model, args,
                                             progress=not args.no_progress)
         print(format_identification(identifications))
-    write_all(res, identifications, out)
+    write_all(res, identifications, out, input_paths(args))
     written = f"{res.initial_model.name}.updated.toml, report.xlsx, report.html, figures/"
     if identifications:
         written += ", identification/"

@@ -14,6 +14,7 @@ from fe_update.daf.report import write_report
 from fe_update.daf.studies import n_cells, run_study
 from fe_update.daf.study_file import load_study
 from fe_update.errors import InputError
+from fe_update.outputs import check_output_folder
 
 
 def register(subparsers) -> None:
@@ -37,11 +38,12 @@ def run(args) -> int:
         raise InputError(f"--samples {args.samples}: expected an integer >= 1")
     if args.jobs is not None and args.jobs < 1:
         raise InputError(f"--jobs {args.jobs}: expected an integer >= 1")
+    check_output_folder(args.out, [args.study])
     study = load_study(args.study, seed=args.seed, samples=args.samples, jobs=args.jobs)
     with tqdm(total=n_cells(study), desc=f"daf {study.study.type}", unit="cell",
               disable=args.quiet) as bar:
         result = run_study(study, progress=bar.update)
-    out = write_report(result, args.out)
+    out = write_report(result, args.out, inputs=[args.study])
     print(f"{study.study.type}: {len(result.table)} cells in {result.elapsed_s:.1f} s -> "
           f"{out / 'report.html'}")
     return 0

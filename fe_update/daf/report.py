@@ -228,7 +228,7 @@ def _write_xlsx(path: Path, result: StudyResult) -> None:
                                                                  index=False)
 
 
-def write_report(result: StudyResult, out_dir) -> Path:
+def write_report(result: StudyResult, out_dir, inputs=()) -> Path:
     """Write ``report.xlsx``, ``<panel>.png`` and ``report.html`` atomically into out_dir.
 
     Everything goes to a temporary sibling folder first; an existing ``out_dir`` is replaced
@@ -237,7 +237,7 @@ def write_report(result: StudyResult, out_dir) -> Path:
     from fe_update.outputs import staged_folder
 
     out = Path(out_dir).resolve()
-    with staged_folder(out) as tmp:
+    with staged_folder(out, inputs) as tmp:
         images = {p.name: render_png(p) for p in result.panels}
         for name, png in images.items():
             (tmp / f"{name}.png").write_bytes(png)

@@ -148,16 +148,21 @@ def run(args: argparse.Namespace) -> int:
     from fe_update.vbi.bridge import fe_bridge
     from fe_update.workbook import read_workbook
 
+    from fe_update.outputs import check_output_folder
+
     options = _options(args)
     if not 1 <= args.modes <= 200:
         raise InputError(f"--modes = {args.modes}: expected 1..200")
+    inputs = (args.workbook, args.model)
+    check_output_folder(args.out, inputs)
     wb = read_workbook(args.workbook)
     _select_run(wb, args.run)  # a bad --run fails before the FE work
     model = load_model(args.model)
     bridge = fe_bridge(model, args.modes)
     res = identify_workbook_run(wb, bridge, args.run, options, seed=args.seed,
                                 profile_interpolation=args.profile_interpolation)
-    out = write_report(res, Path(args.out), json_path=Path(args.json) if args.json else None)
+    out = write_report(res, Path(args.out), json_path=Path(args.json) if args.json else None,
+                       inputs=inputs)
     print(f"identified {len(res.names)} parameters of the truck of run {res.run_id} "
           f"({options.n_particles} particles); report in {out}")
     for i, n in enumerate(res.names):

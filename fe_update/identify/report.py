@@ -160,7 +160,7 @@ def _write_html(res: IdentificationResult, folder: Path, truth: dict | None) -> 
 
 
 def write_report(res: IdentificationResult, out_dir: Path, truth: dict | None = None,
-                 json_path: Path | None = None) -> Path:
+                 json_path: Path | None = None, inputs=()) -> Path:
     """Write plots, ``report.xlsx``, ``report.html`` and ``identification.json`` into
     ``out_dir`` atomically (temp folder, then rename; an existing ``out_dir`` is replaced).
     ``json_path`` (optional) receives the same JSON document, also written via a temp file."""
@@ -168,7 +168,7 @@ def write_report(res: IdentificationResult, out_dir: Path, truth: dict | None = 
 
     out_dir = Path(out_dir)
     doc = json.dumps(res.to_json(), indent=2)
-    with staged_folder(out_dir) as tmp:
+    with staged_folder(out_dir, inputs) as tmp:
         for name, fn in PLOTS.items():
             fn(res, tmp / name)
         _write_xlsx(res, tmp / "report.xlsx", truth)

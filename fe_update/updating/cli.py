@@ -64,12 +64,12 @@ def _options(model, args):
         raise InputError(f"update options: {exc.errors()[0]['msg']}") from None
 
 
-def write_outputs(res, out: Path) -> Path:
+def write_outputs(res, out: Path, inputs=()) -> Path:
     """Write every output of ``res`` into ``out`` via a temporary sibling folder."""
     from fe_update.outputs import staged_folder
     from fe_update.report import write_update_outputs
 
-    with staged_folder(out) as tmp:
+    with staged_folder(out, inputs) as tmp:
         write_update_outputs(res, tmp)
     return out
 
@@ -106,17 +106,19 @@ def calibrate_from_args(args):
     of ``fe-update update`` and ``update_model.py``. Returns (CalibrationResult, workbook,
     output folder)."""
     from fe_update.model import load_model
+    from fe_update.outputs import check_output_folder
     from fe_update.updating.calibrate import update_bridge_model
     from fe_update.workbook import read_workbook
 
     _check_args(args)
     model = load_model(args.model)
+    out = Path(args.out) if args.out else Path("reports") / model.name
+    check_output_folder(out, input_paths(args))
     if model.update is None or not model.update.parameters:
         raise InputError(f"{args.model}: no [[update.parameters]] to calibrate; add at least "
                          "one (key, lower, upper)")
     options = _options(model, args)
     workbook = read_workbook(args.workbook)
-    out = Path(args.out) if args.out else Path("reports") / model.name
     res = update_bridge_model(model, workbook, workbook_name=str(args.workbook),
                               source_model=str(args.model), n_modes=args.modes,
                               use_oma=args.oma, options=options, n_jobs=args.jobs,
@@ -124,9 +126,14 @@ def calibrate_from_args(args):
     return res, workbook, out
 
 
+def input_paths(args) -> tuple[str, str]:
+    """The files a run reads (an output folder may not hold them)."""
+    return (args.workbook, args.model)
+
+
 def run(args) -> int:
     res, _, out = calibrate_from_args(args)
-    write_outputs(res, out)
+    write_outputs(res, out, input_paths(args))
     print(format_summary(res))
     print(f"\nwritten: {out}/ ({res.initial_model.name}.updated.toml, report.xlsx, report.html, "
           "figures/)")

@@ -7,6 +7,7 @@ import pandas as pd
 import pytest
 
 from fe_update.cli import main
+from fe_update.outputs import MARKER
 from tests.daf.test_daf_closed_form import EI, L, P, fryba_midspan
 
 SMOOTH = f"""
@@ -70,7 +71,8 @@ def test_bad_study_is_one_line_exit_2_and_old_output_kept(tmp_path, capsys, edit
     study = tmp_path / "s.toml"
     study.write_text(SMOOTH.replace(*edit))
     out = tmp_path / "out"
-    out.mkdir()
+    out.mkdir()  # an earlier output folder
+    (out / MARKER).write_text("")
     (out / "keep.txt").write_text("old")
     assert main(["daf", str(study), "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
@@ -95,7 +97,8 @@ def test_rerun_replaces_output_atomically(tmp_path):
     study = tmp_path / "s.toml"
     study.write_text(SMOOTH)
     out = tmp_path / "out"
-    out.mkdir()
+    out.mkdir()  # an earlier output folder
+    (out / MARKER).write_text("")
     (out / "stale.txt").write_text("x")
     assert main(["daf", str(study), "--out", str(out), "--quiet"]) == 0
     assert not (out / "stale.txt").exists() and (out / "report.html").exists()

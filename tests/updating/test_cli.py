@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 
 from fe_update.cli import main
+from fe_update.outputs import MARKER
 from tests.updating.synthetic import TRUTH, coarse_model_file, synthetic_workbook
 
 
@@ -94,7 +95,8 @@ def test_fewer_paired_modes_than_parameters(data, capsys, tmp_path):
     sub.mkdir()
     wb2 = synthetic_workbook(sub, model, n_modes=2)
     out = tmp_path / "o"
-    out.mkdir()
+    out.mkdir()  # an earlier output folder
+    (out / MARKER).write_text("")
     (out / "keep.txt").write_text("previous report")
     rc = main(["update", str(wb2), "--model", str(model), "--out", str(out), "--jobs", "1",
                "--no-progress"])
