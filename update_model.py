@@ -11,7 +11,7 @@ line and exit code 2. The same pipeline is ``fe-update update`` (updating only).
 
 import sys
 
-from fe_update.pipeline import main
+from fe_update.cli.main_job import main
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv[1:]))

@@ -1,7 +1,6 @@
 """The atomic output-folder mechanism every command uses, and the refusals that keep field
 data safe (an --out that would replace inputs, the working folder, a file or a foreign folder)."""
 
-import os
 import shutil
 from pathlib import Path
 
@@ -72,18 +71,17 @@ def test_refused_outputs_leave_everything_as_it_was(tmp_path, monkeypatch, case)
         inputs = [wb]
     with pytest.raises(InputError, match="--out"):
         check_output_folder(target, inputs)
-    with pytest.raises(InputError):
-        with staged_folder(target, inputs) as tmp:
-            (tmp / "x").write_text("x")
+    with pytest.raises(InputError), staged_folder(target, inputs) as tmp:
+        (tmp / "x").write_text("x")
     assert wb.read_bytes() == b"field data"
     assert sorted(p.name for p in field.iterdir()) == ["test.xlsx"]
 
 
 def test_unwritable_location_is_one_line_not_a_traceback():
     """/proc takes no new folders, not even from root (CI runs as root)."""
-    with pytest.raises(InputError, match="cannot write in /proc"):
-        with staged_folder("/proc/fe-update-out") as tmp:
-            (tmp / "x").write_text("x")
+    with pytest.raises(InputError, match="cannot write in /proc"), \
+            staged_folder("/proc/fe-update-out") as tmp:
+        (tmp / "x").write_text("x")
 
 
 def test_simulate_refuses_an_out_holding_its_scenario_and_deletes_nothing(tmp_path, capsys):

@@ -3,7 +3,7 @@
 One *cell* is one bridge + vehicle + road setting; its ``n_samples`` roughness realisations
 run as ONE batched VBI passage (``fe_update.vbi.simulate``, batch axis = samples), so a cell
 costs one time-stepping loop whatever the sample count. Each study sweeps cells over a grid
-and returns a complete :class:`fe_update.daf.report.StudyResult`.
+and returns a complete :class:`fe_update.daf.result.StudyResult`.
 
 Randomness: one ``numpy.random.Generator`` per study, seeded from ``[study].seed`` (or the
 CLI ``--seed``); every cell draws its profiles from a child generator spawned in grid order,
@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 
 from fe_update.daf.codes import code_values, irc6_impact_factor, ohbdc_1983_dla
-from fe_update.daf.report import BandPanel, ContourPanel, CurvePanel, HistogramPanel, StudyResult
+from fe_update.daf.result import BandPanel, ContourPanel, CurvePanel, HistogramPanel, StudyResult
 from fe_update.daf.static import modal_point_influence, ss_point_influence, wheel_static_crawl
 from fe_update.daf.statistics import (
     DAFStatistics,
@@ -31,6 +31,7 @@ from fe_update.daf.statistics import (
 )
 from fe_update.daf.study_file import MASS_KEYS, BridgeSpec, RoadSpec, StudyFile
 from fe_update.errors import InputError
+from fe_update.progress import NO_PROGRESS
 from fe_update.vbi import beam_bridge, build_road, default_time_step, iso8608_profiles, simulate
 from fe_update.vbi import profile as vbi_profile
 from fe_update.vbi.vehicles import BUILDERS
@@ -252,15 +253,9 @@ def _acceptance_row(trend: str, seed: str, values: list[float], params: str,
             "parameters": params}
 
 
-class _Progress:
-    """Calls ``progress(1)`` after every cell (tqdm's ``update``) when given."""
-
-    def __init__(self, progress):
-        self.progress = progress
-
-    def __call__(self):
-        if self.progress is not None:
-            self.progress(1)
+def _ticker(progress):
+    """``progress.advance`` of a :class:`fe_update.progress.Progress` (a no-op for None)."""
+    return (progress or NO_PROGRESS).advance
 
 
 def _spawn(rng: np.random.Generator, n: int) -> list[np.random.Generator]:
@@ -274,7 +269,7 @@ def _run_grid(study: StudyFile, jobs: list[tuple[object, dict]], progress) -> di
     numbers do not change, each cell keeps its own child generator.
     """
     rngs = _spawn(np.random.default_rng(study.study.seed), len(jobs))
-    tick = _Progress(progress)
+    tick = _ticker(progress)
     if study.study.jobs == 1:
         out = {}
         for (key, kw), rng in zip(jobs, rngs):
@@ -338,7 +333,7 @@ def response_statistics(study: StudyFile, progress=None) -> StudyResult:
     t0 = time.perf_counter()
     rng = np.random.default_rng(study.study.seed)
     cell = run_cell(study, rng, keep_response=True, params={})
-    _Progress(progress)()
+    _ticker(progress)()
     resp = cell.response
     L = cell.span_m
     stations = {"L/4": -3, "L/2": -2, "3L/4": -1}
@@ -504,7 +499,7 @@ def model_comparison(study: StudyFile, progress=None) -> StudyResult:
     settl = list(study.grid.settlements_m)
     labels = list(study.vehicles)
     rngs = iter(_spawn(np.random.default_rng(study.study.seed), len(labels) * len(settl)))
-    tick = _Progress(progress)
+    tick = _ticker(progress)
     cells = {}
     for label in labels:
         for d in settl:
@@ -557,7 +552,7 @@ def convergence(study: StudyFile, progress=None) -> StudyResult:
     """DAF vs number of bridge modes (and of Model-2 body modes); same roughness per cell."""
     t0 = time.perf_counter()
     g = study.grid
-    tick = _Progress(progress)
+    tick = _ticker(progress)
     seed = study.study.seed
     rows, panels = [], []
     bm = list(g.bridge_modes)
@@ -610,7 +605,10 @@ def n_cells(study: StudyFile) -> int:
 
 
 def run_study(study: StudyFile, progress=None) -> StudyResult:
-    """Run the study named by ``study.study.type``; ``progress(n)`` is called per cell."""
+    """Run the study named by ``study.study.type``; ``progress``
+    (:class:`fe_update.progress.Progress`) hears one stage with a unit per cell."""
     if study.study.type not in RUNNERS:
         raise InputError(f"study.type = {study.study.type!r}: expected one of {list(RUNNERS)}")
+    progress = progress or NO_PROGRESS
+    progress.stage(f"daf {study.study.type}", total=n_cells(study))
     return RUNNERS[study.study.type](study, progress)

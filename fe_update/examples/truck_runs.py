@@ -13,11 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fe_update.conventions import GRAVITY_M_S2
 from fe_update.identify.synthetic import simulate_run_record
 from fe_update.identify.vehicle_params import TRUCK_DEFAULTS
 from fe_update.vbi.bridge import fe_bridge
 from fe_update.vbi.profile import build_road, camber, iso8608_profiles
-from fe_update.vbi.vehicles import GRAVITY
 from fe_update.workbook import Profile, Record, Run, Vehicle
 
 #: factors of the true truck's suspension on the identifier's nominal two-axle truck: what the
@@ -88,8 +88,8 @@ def surveyed_profile(x: np.ndarray, elevation_m: np.ndarray) -> Profile:
 
 def static_axle_loads_kN(truck: dict) -> tuple[float, float]:
     """Weighed static axle loads (kN, to 10 N) with the g of the vehicle models."""
-    front = (truck["front_sprung_mass_kg"] + truck["front_unsprung_mass_kg"]) * GRAVITY
-    rear = (truck["rear_sprung_mass_kg"] + truck["rear_unsprung_mass_kg"]) * GRAVITY
+    front = (truck["front_sprung_mass_kg"] + truck["front_unsprung_mass_kg"]) * GRAVITY_M_S2
+    rear = (truck["rear_sprung_mass_kg"] + truck["rear_unsprung_mass_kg"]) * GRAVITY_M_S2
     return round(front / 1e3, 2), round(rear / 1e3, 2)
 
 

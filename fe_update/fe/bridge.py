@@ -37,16 +37,17 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from fe_update.conventions import DOFS_PER_NODE as DOF_PER_NODE
+from fe_update.conventions import RZ, UX, UY, UZ
 from fe_update.errors import InputError
 from fe_update.fe.assembly import assemble
-from fe_update.fe.constraints import DOF_PER_NODE, LinkTransformation, rigid_link_transformation
+from fe_update.fe.constraints import LinkTransformation, rigid_link_transformation
 from fe_update.fe.elements.frame import frame_matrices
 from fe_update.fe.elements.shell import bilinear_shape_functions, shell_matrices
 from fe_update.fe.mesh import BridgeMesh, build_mesh
 from fe_update.fe.sections import rectangle, shear_modulus
 from fe_update.model import BridgeModel
 
-UX, UY, UZ, RX, RY, RZ = range(DOF_PER_NODE)
 #: slave DOFs the rigid links leave untied (rotation about z; see the module docstring)
 LINK_FREE_DOFS = (RZ,)
 #: tolerance (m) for points on the deck edge

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-DOF_PER_NODE = 6
+from fe_update.conventions import DOFS_PER_NODE as DOF_PER_NODE
 
 
 @dataclass(frozen=True)

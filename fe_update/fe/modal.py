@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse.linalg as sla
 
+from fe_update.conventions import DOFS_PER_NODE, UX, UY, UZ
 from fe_update.errors import InputError, ModelError
-from fe_update.fe.bridge import UX, UY, UZ, BridgeFE, build_bridge
-from fe_update.fe.constraints import DOF_PER_NODE
+from fe_update.fe.bridge import BridgeFE, build_bridge
 from fe_update.model import BridgeModel
 
 #: shift of the shift-invert eigen solve, (rad/s)²: ω = 1 rad/s below the spectrum
@@ -150,7 +150,7 @@ def energy_fractions(bridge: BridgeFE, shapes: np.ndarray) -> np.ndarray:
     unreduced mass, e_i = u_i (M u)_i, summed per translation component and normalised.
     """
     u = bridge.T @ shapes.T  # (n_full, n_modes)
-    e = (u * (bridge.M_full @ u)).reshape(-1, DOF_PER_NODE, shapes.shape[0])
+    e = (u * (bridge.M_full @ u)).reshape(-1, DOFS_PER_NODE, shapes.shape[0])
     trans = np.abs(e[:, [UX, UY, UZ], :].sum(axis=0)).T  # (n_modes, 3)
     return trans / trans.sum(axis=1, keepdims=True)
 

@@ -16,6 +16,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from fe_update.conventions import RECORD_SIGN
 from fe_update.errors import InputError
 from fe_update.identify.collectors import weighted_mean_std, weighted_quantiles
 from fe_update.identify.model import VehicleParameterModel
@@ -23,7 +24,6 @@ from fe_update.identify.priors import PriorSet
 from fe_update.identify.refine import RecordResiduals, refine_posterior
 from fe_update.identify.result import IdentificationResult
 from fe_update.identify.smc import BootstrapFilter, FilterOptions
-from fe_update.identify.synthetic import RECORD_SIGN
 from fe_update.identify.vehicle_params import alias, build_vehicles, default_priors
 from fe_update.vbi.profile import RoadProfile, smooth_road
 from fe_update.vbi.solver import VBIStepper

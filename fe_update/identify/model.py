@@ -35,7 +35,7 @@ from fe_update.vbi.solver import VBIState, VBIStepper
 class VehicleParticles:
     """Particle cloud: z (N, p) internal parameters, the batched VBI state, the stepper that
     carries the particles' vehicles, and the last predicted sensor accelerations (N, s) m/s2
-    in the RECORD sign convention (see :data:`fe_update.identify.synthetic.RECORD_SIGN`)."""
+    in the RECORD sign convention (see :data:`fe_update.conventions.RECORD_SIGN`)."""
 
     z: np.ndarray
     state: VBIState

@@ -9,14 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from fe_update.conventions import RECORD_SIGN
 from fe_update.errors import InputError
 from fe_update.vbi import vehicles as vbi_vehicles
 from fe_update.vbi.profile import RoadProfile, smooth_road
 from fe_update.vbi.solver import simulate
 from fe_update.vbi.vehicles import VehicleModel
-
-#: record acceleration (z up) = RECORD_SIGN * VBI acceleration (down +)
-RECORD_SIGN = -1.0
 
 #: the passage is simulated on a grid this many times finer than the record, then sampled
 OVERSAMPLING = 16

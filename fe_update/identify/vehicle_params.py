@@ -22,10 +22,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from fe_update.conventions import GRAVITY_M_S2
 from fe_update.errors import InputError
 from fe_update.identify.priors import ParameterPrior, PriorSet
 from fe_update.vbi import vehicles as vbi_vehicles
-from fe_update.vbi.vehicles import GRAVITY, MODEL3_CORNERS
+from fe_update.vbi.vehicles import MODEL3_CORNERS
 
 #: typical values for what a static weighing does not give (per axle unless per corner)
 TRUCK_DEFAULTS = {
@@ -67,12 +68,12 @@ def nominal_vehicle(vehicle_model: int, axle_spacing_m: float, track_width_m: fl
     mass is that minus the nominal unsprung mass.
     """
     d = TRUCK_DEFAULTS
-    m_front = front_axle_load_kN * 1e3 / GRAVITY
-    m_rear = rear_axle_load_kN * 1e3 / GRAVITY
+    m_front = front_axle_load_kN * 1e3 / GRAVITY_M_S2
+    m_rear = rear_axle_load_kN * 1e3 / GRAVITY_M_S2
     for lab, m, mu in (("front", m_front, d["front_unsprung_mass_kg"]),
                        ("rear", m_rear, d["rear_unsprung_mass_kg"])):
         if not m > 1.5 * mu:
-            raise InputError(f"vehicles: {lab}_axle_load_kN = {m * GRAVITY / 1e3:g} is too "
+            raise InputError(f"vehicles: {lab}_axle_load_kN = {m * GRAVITY_M_S2 / 1e3:g} is too "
                              f"small for a truck axle (unsprung mass alone {mu:g} kg); expected "
                              f"kN, e.g. 60")
     if vehicle_model == 1:

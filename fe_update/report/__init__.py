@@ -1,12 +1,16 @@
-"""Reports of a model update: Excel workbook, self-contained HTML, PNG figures, model file."""
+"""Reports: every xlsx, self-contained HTML and PNG the commands write.
+
+``update_*`` (model update), :mod:`.identify`, :mod:`.daf`, :mod:`.oma` and :mod:`.vbi`.
+Report writers fill a folder they are given; the commands stage it
+(:func:`fe_update.outputs.staged_folder`)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from fe_update.report.figures import all_figures, write_figures
-from fe_update.report.html import render_html, write_html
-from fe_update.report.xlsx import SHEETS, report_tables, write_xlsx
+from fe_update.report.update_figures import all_figures, write_figures
+from fe_update.report.update_html import render_html, write_html
+from fe_update.report.update_xlsx import SHEETS, report_tables, write_xlsx
 
 __all__ = ["SHEETS", "all_figures", "render_html", "report_tables", "write_figures",
            "write_html", "write_update_outputs", "write_xlsx"]

@@ -453,13 +453,14 @@ def parameter_space(model: BridgeModel) -> ParameterSpace:
 def update_bridge_model(model: BridgeModel, workbook, *, workbook_name: str,
                         source_model: str, n_modes: int | None = None, use_oma: bool = False,
                         options: CalibrationOptions | None = None, n_jobs: int = 1,
-                        progress: bool = False, timestamp: str | None = None
+                        progress=None, timestamp: str | None = None
                         ) -> CalibrationResult:
     """Calibrate ``model`` against the modes of ``workbook`` (a FieldWorkbook).
 
     ``n_modes`` measured modes (default ``[update].modes``) enter the objective; the FE
     forward offers the lowest n_modes + 2 vertical (bending/torsion) modes to the MAC pairing,
-    so that a mode order change inside the bounds stays within reach.
+    so that a mode order change inside the bounds stays within reach. ``progress``
+    (:class:`fe_update.progress.Progress`, optional) hears the FE design runs.
     """
     from datetime import datetime
 

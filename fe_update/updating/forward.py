@@ -1,21 +1,19 @@
 """FE forward model for the updating: parameter vectors -> FE frequencies and sensor shapes.
 
 Design points are independent FE modal analyses, so they run in parallel processes
-(joblib, loky backend) with a tqdm progress bar on the terminal.
+(joblib, loky backend); a :class:`fe_update.progress.Progress` hears each completed run.
 """
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 from joblib import Parallel, delayed
 from pydantic import ValidationError
-from tqdm import tqdm
 
 from fe_update.errors import InputError, ModelError
 from fe_update.fe import modal_analysis
 from fe_update.model import BridgeModel, with_values
+from fe_update.progress import NO_PROGRESS
 
 
 def physical_minimum(model: BridgeModel, key: str) -> float:
@@ -65,17 +63,18 @@ class FEForward:
     ``n_modes`` vertical modes (vertical bending and torsion; lateral and longitudinal modes
     are skipped).
 
-    ``n_jobs`` as joblib (-1: all cores); ``progress`` shows a tqdm bar (only on a TTY).
+    ``n_jobs`` as joblib (-1: all cores); ``progress`` (:class:`fe_update.progress.Progress`)
+    hears a stage "FE runs" per batch of two or more points and each completed run.
     """
 
     def __init__(self, model: BridgeModel, keys: tuple[str, ...], sensor_xy: np.ndarray,
-                 n_modes: int, n_jobs: int = 1, progress: bool = True):
+                 n_modes: int, n_jobs: int = 1, progress=NO_PROGRESS):
         self.model = model
         self.keys = tuple(keys)
         self.sensor_xy = np.asarray(sensor_xy, float)
         self.n_modes = n_modes
         self.n_jobs = n_jobs
-        self.progress = progress
+        self.progress = progress or NO_PROGRESS
 
     def __call__(self, params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         params = np.atleast_2d(np.asarray(params, float))
@@ -85,9 +84,12 @@ class FEForward:
                  for row in params)
         n_jobs = 1 if len(params) == 1 else self.n_jobs
         runner = Parallel(n_jobs=n_jobs, return_as="generator")
-        show = self.progress and sys.stderr.isatty() and len(params) > 1
-        out = list(tqdm(runner(tasks), total=len(params), desc="FE runs", unit="run",
-                        disable=not show, leave=False))
+        progress = self.progress if len(params) > 1 else NO_PROGRESS
+        progress.stage("FE runs", total=len(params))
+        out = []
+        for result in runner(tasks):
+            out.append(result)
+            progress.advance()
         freqs = np.array([f for f, _ in out])
         shapes = np.array([s for _, s in out])
         return freqs, shapes

@@ -15,6 +15,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from fe_update.conventions import GRAVITY_M_S2
 from fe_update.errors import InputError
 from fe_update.vbi import profile as prof
 from fe_update.vbi import vehicles as vh
@@ -349,7 +350,7 @@ def build_vehicle(spec) -> vh.VehicleModel:
     """VehicleModel (n_batch = 1) from the [vehicle] table."""
     p = {k: v for k, v in spec.model_dump().items() if k not in _COMMON}
     if spec.type == "moving_force":
-        loads = p["axle_loads_N"] or [p["force_N"] or p["mass_kg"] * vh.GRAVITY]
+        loads = p["axle_loads_N"] or [p["force_N"] or p["mass_kg"] * GRAVITY_M_S2]
         offsets = np.concatenate([[0.0], np.cumsum(p["axle_spacings_m"])])
         return vh.moving_forces(np.asarray(loads, float)[None], offsets, p["track_width_m"])
     return vh.BUILDERS[spec.type](**p)

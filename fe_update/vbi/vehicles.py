@@ -37,9 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fe_update.conventions import GRAVITY_M_S2
 from fe_update.errors import InputError
-
-GRAVITY = 9.81  # m/s^2
 
 #: identification aliases (project convention): kv<side><axle>, side 1 right / 2 left,
 #: axle 1 front / 2 rear; Model-1 kv1 front, kv2 rear.
@@ -178,7 +177,7 @@ def _static_loads(M, K, A, kc, translational):
     the rigid modes, so they carry no gravity), then P_w = kc_w (A v_s)_w.
     """
     Kt = K + np.einsum("bw,wi,wj->bij", kc, A, A)
-    weight = GRAVITY * np.einsum("bii->bi", M) * translational
+    weight = GRAVITY_M_S2 * np.einsum("bii->bi", M) * translational
     v_s = np.linalg.solve(Kt, weight[..., None])[..., 0]
     return kc * np.einsum("wi,bi->bw", A, v_s)
 

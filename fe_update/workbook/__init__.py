@@ -6,9 +6,9 @@ Contract: ``/work/shared/spec/field-workbook.md``.
 >>> wb.ambient.data.shape                                   # (n_samples, n_sensors), m/s2
 """
 
+from fe_update.conventions import STANDARD_GRAVITY_M_S2 as STANDARD_GRAVITY
 from fe_update.workbook.reader import read_sensors, read_workbook
 from fe_update.workbook.schema import (
-    STANDARD_GRAVITY,
     FieldWorkbook,
     MeasuredModes,
     Profile,

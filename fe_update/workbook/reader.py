@@ -31,6 +31,7 @@ import os
 
 import numpy as np
 
+from fe_update.conventions import STANDARD_GRAVITY_M_S2
 from fe_update.errors import InputError
 from fe_update.workbook import schema as S
 from fe_update.workbook.container import check_xlsx_container
@@ -448,7 +449,7 @@ def _read_record(sheet: Sheet, sensors, test_info: S.TestInfo) -> S.Record:
     _check_time(table, time_s, fs)
     data = block[:, 1:]
     if test_info.acceleration_unit == "g":
-        data = data * S.STANDARD_GRAVITY
+        data = data * STANDARD_GRAVITY_M_S2
     return S.Record(
         sheet=sheet.name,
         time_s=time_s,

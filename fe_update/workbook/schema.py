@@ -12,9 +12,6 @@ from typing import Literal
 
 import numpy as np
 
-#: standard gravity, m/s2 per g (CGPM 1901; ISO 80000-3)
-STANDARD_GRAVITY = 9.80665
-
 ACCELERATION_UNITS = ("m/s2", "g")
 SENSOR_DIRECTIONS = ("Z",)
 SUPPORTED_AXLE_COUNTS = (2,)

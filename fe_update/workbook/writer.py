@@ -27,6 +27,7 @@ from xml.sax.saxutils import escape
 import numpy as np
 from openpyxl import Workbook
 
+from fe_update.conventions import STANDARD_GRAVITY_M_S2
 from fe_update.workbook import schema as S
 from fe_update.workbook.sheets import column_letter
 
@@ -106,7 +107,7 @@ def record_sheet_xml(record: S.Record, unit: str) -> bytes:
     Accelerations are divided by 9.80665 when ``unit`` is "g". Numbers are written with
     ``repr`` (shortest round-trip text), strings as inline strings.
     """
-    scale = 1.0 / S.STANDARD_GRAVITY if unit == "g" else 1.0
+    scale = 1.0 / STANDARD_GRAVITY_M_S2 if unit == "g" else 1.0
     values = np.column_stack([record.time_s, record.data * scale])
     if not np.isfinite(values).all():
         raise ValueError(f"record {record.sheet!r} holds non-finite values")

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from fe_update.examples.field_test import true_model
-from fe_update.identify.cli import identify_workbook_run
 from fe_update.identify.identification import IdentifyOptions
+from fe_update.identify.workbook_runs import identify_workbook_run
 from fe_update.model import load_model
 from fe_update.vbi.bridge import fe_bridge
 from fe_update.workbook import read_workbook

@@ -13,9 +13,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from fe_update.cli.main_job import main
 from fe_update.fe import modal_analysis
 from fe_update.model import load_model, with_values
-from fe_update.pipeline import main
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "field_data" / "example_bridge.xlsx"

@@ -17,7 +17,7 @@ def test_parallel_forward_matches_direct_modal_analysis(tmp_path):
     keys = ("deck.E_Pa", "bearings.vertical_N_m")
     pts = np.array([[2.2e10, 6e8], [3.1e10, 3e9]])
     xy = np.array([[6.0, -3.6], [12.0, 1.2], [18.0, 3.6]])
-    freqs, shapes = FEForward(model, keys, xy, n_modes=4, n_jobs=2, progress=False)(pts)
+    freqs, shapes = FEForward(model, keys, xy, n_modes=4, n_jobs=2)(pts)
     assert freqs.shape == (2, 4) and shapes.shape == (2, 4, 3)
     for p, row in enumerate(pts):
         modes = modal_analysis(with_values(model, dict(zip(keys, row))), n_modes=12)

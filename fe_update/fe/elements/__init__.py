@@ -3,6 +3,7 @@
 DOFs per node are ``DOF_NAMES`` in global components; element DOFs are ordered node by node.
 """
 
+from fe_update.conventions import DOF_NAMES, DOFS_PER_NODE
 from fe_update.fe.elements.frame import frame_local_axes, frame_matrices, rotate_to_global
 from fe_update.fe.elements.shell import (
     bilinear_shape_functions,
@@ -11,9 +12,6 @@ from fe_update.fe.elements.shell import (
     shell_matrices,
     shell_strains,
 )
-
-DOF_NAMES = ("ux", "uy", "uz", "rx", "ry", "rz")
-DOFS_PER_NODE = len(DOF_NAMES)
 
 __all__ = [
     "DOFS_PER_NODE",

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tqdm import tqdm
-
-from fe_update.daf.report import write_report
-from fe_update.daf.studies import n_cells, run_study
+from fe_update.cli.progress import TerminalProgress
+from fe_update.daf.studies import run_study
 from fe_update.daf.study_file import load_study
 from fe_update.errors import InputError
 from fe_update.outputs import check_output_folder
+from fe_update.report.daf import write_report
 
 
 def register(subparsers) -> None:
@@ -40,9 +39,9 @@ def run(args) -> int:
         raise InputError(f"--jobs {args.jobs}: expected an integer >= 1")
     check_output_folder(args.out, [args.study])
     study = load_study(args.study, seed=args.seed, samples=args.samples, jobs=args.jobs)
-    with tqdm(total=n_cells(study), desc=f"daf {study.study.type}", unit="cell",
-              disable=args.quiet) as bar:
-        result = run_study(study, progress=bar.update)
+    progress = TerminalProgress(quiet=args.quiet)
+    result = run_study(study, progress=progress)
+    progress.close()
     out = write_report(result, args.out, inputs=[args.study])
     print(f"{study.study.type}: {len(result.table)} cells in {result.elapsed_s:.1f} s -> "
           f"{out / 'report.html'}")

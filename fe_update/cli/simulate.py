@@ -62,7 +62,7 @@ def run(args) -> int:
                 tmp / "response_std.csv", index=False
             )
         if setup.scenario.output.plots:
-            from fe_update.vbi.plots import plot_response
+            from fe_update.report.vbi import plot_response
 
             plot_response(res, setup.station_labels, tmp, setup.stepper.road)
     keep = res.time_s >= 0

@@ -26,7 +26,7 @@ IDENTIFY_MODES = 20
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from fe_update.updating.cli import add_arguments
+    from fe_update.cli.update import add_arguments
 
     parser = argparse.ArgumentParser(
         prog="update_model.py",
@@ -43,26 +43,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def identify_all_runs(workbook, model, args, progress: bool = True) -> list:
-    """Identify the truck of every run of ``workbook`` over the calibrated ``model``.
-
-    Returns a list of :class:`~fe_update.identify.result.IdentificationResult`, one per run,
-    each with its own seed (``args.seed`` + run index) so runs are reproducible one by one.
-    """
-    from fe_update.identify.cli import identify_options, identify_workbook_run
+def identify_runs(workbook, model, args) -> list:
+    """Identify the truck of every run of ``workbook`` over the calibrated ``model``
+    (:func:`fe_update.identify.workbook_runs.identify_all_runs`)."""
+    from fe_update.cli.progress import TerminalProgress
+    from fe_update.identify.workbook_runs import identify_all_runs, identify_options
     from fe_update.vbi.bridge import fe_bridge
 
     bridge = fe_bridge(model, IDENTIFY_MODES)
     options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles)
     seed = 0 if args.seed is None else int(args.seed)
-    results = []
-    for i, run in enumerate(workbook.runs):
-        if progress:
-            print(f"identifying the truck of run {run.run_id} "
-                  f"({args.particles} particles, Model-{args.vehicle_model}) ...", flush=True)
-        results.append(identify_workbook_run(workbook, bridge, run.run_id, options,
-                                             seed=seed + i))
-    return results
+    progress = TerminalProgress(quiet=args.no_progress)
+    return identify_all_runs(workbook, bridge, options, seed, progress)
 
 
 def identification_summary(results) -> dict:
@@ -82,9 +74,9 @@ def format_identification(results) -> str:
 
 def write_all(update_result, identifications, out: Path, inputs=()) -> None:
     """Write the updating and identification outputs into ``out`` atomically."""
-    from fe_update.identify.report import write_report
     from fe_update.outputs import staged_folder
     from fe_update.report import write_update_outputs
+    from fe_update.report.identify import write_report
 
     with staged_folder(out, inputs) as tmp:
         write_update_outputs(update_result, tmp)
@@ -99,7 +91,7 @@ def write_all(update_result, identifications, out: Path, inputs=()) -> None:
 
 
 def run(args) -> int:
-    from fe_update.updating.cli import calibrate_from_args, format_summary, input_paths
+    from fe_update.cli.update import calibrate_from_args, format_summary, input_paths
 
     if not 10 <= args.particles <= 200_000:
         raise InputError(f"--particles: {args.particles} is invalid; expected 10..200000")
@@ -107,8 +99,7 @@ def run(args) -> int:
     print(format_summary(res), flush=True)
     identifications = []
     if workbook.runs and not args.skip_identify:
-        identifications = identify_all_runs(workbook, res.updated_model, args,
-                                            progress=not args.no_progress)
+        identifications = identify_runs(workbook, res.updated_model, args)
         print(format_identification(identifications))
     write_all(res, identifications, out, input_paths(args))
     written = f"{res.initial_model.name}.updated.toml, report.xlsx, report.html, figures/"

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from fe_update.report.xlsx import report_tables
+from fe_update.report.update_xlsx import report_tables
 from fe_update.updating.calibrate import CalibrationResult
 
 _CSS = """

@@ -1,7 +1,9 @@
 """``fe-update``: the command-line entry. Only this layer touches files and the terminal.
 
-Each stage contributes a subcommand from its own ``cli`` module, which defines
-``register(subparsers)``: it adds a parser and sets ``func`` to a callable ``run(args) -> int``.
+One module of this package per command (``modal``, ``workbook``, ``oma``, ``update``,
+``simulate``, ``daf``, ``identify``; ``main_job`` is ``update_model.py``). Each defines
+``register(subparsers)``: it adds a parser and sets ``func`` to a callable ``run(args) -> int``
+that parses, calls one domain function and formats.
 Every :class:`~fe_update.errors.InputError` or :class:`~fe_update.errors.ModelError` is printed
 as one line on stderr and the exit code is 2, with no traceback.
 """
@@ -16,14 +18,14 @@ from fe_update.errors import InputError, ModelError
 
 #: subcommand -> module that registers it
 SUBCOMMANDS = {
-    "modal": "fe_update.fe.cli",
-    "template": "fe_update.workbook.cli",
-    "check-workbook": "fe_update.workbook.cli",
-    "oma": "fe_update.oma.cli",
-    "update": "fe_update.updating.cli",
-    "simulate": "fe_update.vbi.cli",
-    "daf": "fe_update.daf.cli",
-    "identify": "fe_update.identify.cli",
+    "modal": "fe_update.cli.modal",
+    "template": "fe_update.cli.workbook",
+    "check-workbook": "fe_update.cli.workbook",
+    "oma": "fe_update.cli.oma",
+    "update": "fe_update.cli.update",
+    "simulate": "fe_update.cli.simulate",
+    "daf": "fe_update.cli.daf",
+    "identify": "fe_update.cli.identify",
 }
 
 

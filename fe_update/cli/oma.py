@@ -106,7 +106,7 @@ def _staging_dir(json_path: str | None, plots_dir: str | None) -> Path:
 def run(args: argparse.Namespace) -> int:
     from fe_update.oma.identify import identify_modes, lowest_modes
     from fe_update.oma.pairing import pair_modes
-    from fe_update.oma.plots import write_plots
+    from fe_update.report.oma import write_plots
     from fe_update.workbook import read_workbook
 
     if args.modes is not None and args.modes < 1:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
+from fe_update.cli.progress import TerminalProgress
 from fe_update.errors import InputError
 
 DEFAULT_WORKBOOK = "field_data/example_bridge.xlsx"
@@ -122,7 +123,7 @@ def calibrate_from_args(args):
     res = update_bridge_model(model, workbook, workbook_name=str(args.workbook),
                               source_model=str(args.model), n_modes=args.modes,
                               use_oma=args.oma, options=options, n_jobs=args.jobs,
-                              progress=not args.no_progress)
+                              progress=TerminalProgress(quiet=args.no_progress))
     return res, workbook, out
 
 
@@ -142,7 +143,7 @@ def run(args) -> int:
 
 
 def run_update(argv: list[str] | None = None) -> int:
-    """``fe-update update`` as a function (for ``update_model.py``); returns the exit code."""
+    """``fe-update update`` as a function; returns the exit code."""
     from fe_update.cli import run_guarded
 
     parser = argparse.ArgumentParser(prog="update_model.py", description=__doc__.splitlines()[0])

@@ -1,52 +1,27 @@
-"""``fe-update identify WORKBOOK.xlsx --model CALIBRATED.toml --out DIR``.
+"""Identification of the truck runs of a field workbook (the workbook-to-identification layer).
 
-Identifies the parameters of the truck of one workbook run from the bridge accelerations with a
-bootstrap particle filter over the calibrated FE bridge's modes. Uses the run's speed, lane,
-direction and entry time, the ``vehicles`` row (static axle loads -> axle masses with
-g = 9.81 m/s2, axle spacing, track width) and the ``profile`` sheet (the deck profile under the
-wheels) where present. Writes plots, ``report.xlsx``, ``report.html`` and
-``identification.json`` into DIR (atomically), and optionally the JSON to ``--json``.
+Takes a validated :class:`~fe_update.workbook.FieldWorkbook` and a modal bridge (no files):
+each run's speed, lane, direction and entry time, its ``vehicles`` row (static axle loads ->
+axle masses with g = :data:`fe_update.conventions.GRAVITY_M_S2`, axle spacing, track width)
+and the ``profile`` sheet (the deck profile under the wheels) where present.
 """
 
 from __future__ import annotations
-
-import argparse
-from pathlib import Path
 
 import numpy as np
 
 from fe_update.errors import InputError
 from fe_update.identify.identification import IdentifyOptions, identify_passage
-from fe_update.identify.report import write_report
 from fe_update.identify.vehicle_params import nominal_vehicle
 
 #: chainage grid of the road under the wheels (m): spacing and run-out beyond the deck ends
 ROAD_DX_M = 0.05
 ROAD_RUNOUT_M = 60.0
 
-
-def register(subparsers) -> None:
-    p = subparsers.add_parser("identify", help="identify the test truck's parameters from a "
-                              "run's bridge accelerations (particle filter)")
-    p.add_argument("workbook", metavar="WORKBOOK.xlsx", help="field-test workbook with runs")
-    p.add_argument("--model", required=True, metavar="CALIBRATED.toml",
-                   help="bridge model file (the calibrated one)")
-    p.add_argument("--run", default=None, help="run_id (default: the first run)")
-    p.add_argument("--vehicle-model", type=int, default=1, help="1, 2 or 3 (default 1)")
-    p.add_argument("--particles", type=int, default=2000, help="number of particles")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--modes", type=int, default=20, help="FE modes in the VBI (default 20)")
-    p.add_argument("--noise-ratio", type=float, default=0.05,
-                   help="noise std as a fraction of the record RMS (default 0.05)")
-    p.add_argument("--prior-width", type=float, default=0.5,
-                   help="relative prior width around nominal values (default 0.5)")
-    p.add_argument("--substeps", type=int, default=None,
-                   help="Newmark steps per sample (default: from the highest mode)")
-    p.add_argument("--profile-interpolation", choices=("cubic", "linear"), default="cubic",
-                   help="road between the profile sheet's survey points (default cubic)")
-    p.add_argument("--json", default=None, metavar="OUT.json", help="also write the JSON here")
-    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    p.set_defaults(func=run)
+#: option name -> command-line flag, for one-line messages about a bad option
+OPTION_FLAGS = {"vehicle_model": "--vehicle-model", "n_particles": "--particles",
+                "noise_ratio": "--noise-ratio", "prior_width": "--prior-width",
+                "substeps": "--substeps"}
 
 
 def identify_options(vehicle_model: int = 1, particles: int = 1000, noise_ratio: float = 0.05,
@@ -60,18 +35,12 @@ def identify_options(vehicle_model: int = 1, particles: int = 1000, noise_ratio:
         err = exc.errors()[0] if hasattr(exc, "errors") else None
         if err is None:
             raise InputError(f"identify options: {exc}") from None
-        flag = {"vehicle_model": "--vehicle-model", "n_particles": "--particles",
-                "noise_ratio": "--noise-ratio", "prior_width": "--prior-width",
-                "substeps": "--substeps"}.get(str(err["loc"][0]), str(err["loc"][0]))
+        flag = OPTION_FLAGS.get(str(err["loc"][0]), str(err["loc"][0]))
         raise InputError(f"{flag} = {err.get('input')!r}: {err['msg']}") from None
 
 
-def _options(args) -> IdentifyOptions:
-    return identify_options(args.vehicle_model, args.particles, args.noise_ratio,
-                            args.prior_width, args.substeps)
-
-
-def _select_run(wb, run_id):
+def select_run(wb, run_id: str | None):
+    """The run ``run_id`` of the workbook (the first one when None)."""
     if not wb.runs:
         raise InputError(f"{wb.path}: sheet 'runs' has no run; expected at least one truck "
                          f"passage to identify from")
@@ -84,7 +53,7 @@ def _select_run(wb, run_id):
                      f"{[r.run_id for r in wb.runs]}")
 
 
-def _road(wb, length_m, interpolation: str = "cubic"):
+def surveyed_road(wb, length_m, interpolation: str = "cubic"):
     """Road under the wheels: the ``profile`` sheet resampled on a ROAD_DX_M grid by a cubic
     spline (end values held beyond the survey), or a smooth road without one.
 
@@ -123,10 +92,10 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
     """Identify the truck of one run of workbook ``wb`` over the modal ``bridge``.
 
     Uses the run's speed, lane, direction and entry time, its ``vehicles`` row and the
-    ``profile`` sheet where present (``profile_interpolation``: see :func:`_road`). Returns an
-    :class:`~fe_update.identify.result.IdentificationResult`.
+    ``profile`` sheet where present (``profile_interpolation``: see :func:`surveyed_road`).
+    Returns an :class:`~fe_update.identify.result.IdentificationResult`.
     """
-    run_ = _select_run(wb, run_id)
+    run_ = select_run(wb, run_id)
     if run_.vehicle_id not in wb.vehicles:
         raise InputError(f"{wb.path}: sheet 'runs', run {run_.run_id!r}: vehicle_id "
                          f"{run_.vehicle_id!r} is not in sheet 'vehicles'")
@@ -139,33 +108,22 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
     return identify_passage(bridge, nominal, rec.time_s, rec.data, sensors_xy, run_.speed_kmh,
                             run_.lane_y_m, run_.direction, run_.entry_time_s, options,
                             np.random.default_rng(seed),
-                            road=_road(wb, bridge.length_m, profile_interpolation),
+                            road=surveyed_road(wb, bridge.length_m, profile_interpolation),
                             run_id=run_.run_id, sensor_ids=rec.sensor_ids, seed=seed)
 
 
-def run(args: argparse.Namespace) -> int:
-    from fe_update.model import load_model
-    from fe_update.vbi.bridge import fe_bridge
-    from fe_update.workbook import read_workbook
+def identify_all_runs(wb, bridge, options: IdentifyOptions, seed: int = 0,
+                      progress=None) -> list:
+    """Identify the truck of every run of ``wb`` over the modal ``bridge``.
 
-    from fe_update.outputs import check_output_folder
-
-    options = _options(args)
-    if not 1 <= args.modes <= 200:
-        raise InputError(f"--modes = {args.modes}: expected 1..200")
-    inputs = (args.workbook, args.model)
-    check_output_folder(args.out, inputs)
-    wb = read_workbook(args.workbook)
-    _select_run(wb, args.run)  # a bad --run fails before the FE work
-    model = load_model(args.model)
-    bridge = fe_bridge(model, args.modes)
-    res = identify_workbook_run(wb, bridge, args.run, options, seed=args.seed,
-                                profile_interpolation=args.profile_interpolation)
-    out = write_report(res, Path(args.out), json_path=Path(args.json) if args.json else None,
-                       inputs=inputs)
-    print(f"identified {len(res.names)} parameters of the truck of run {res.run_id} "
-          f"({options.n_particles} particles); report in {out}")
-    for i, n in enumerate(res.names):
-        print(f"  {n} ({res.aliases[i]}): {res.mean[i]:.5g} +- {res.std[i]:.3g} "
-              f"[{res.ci95[0, i]:.5g}, {res.ci95[1, i]:.5g}]")
-    return 0
+    Returns one :class:`~fe_update.identify.result.IdentificationResult` per run, each with
+    its own seed (``seed`` + run index) so runs are reproducible one by one. ``progress``
+    (optional, :class:`fe_update.progress.Progress`) is told each run.
+    """
+    results = []
+    for i, run in enumerate(wb.runs):
+        if progress is not None:
+            progress.stage(f"identifying the truck of run {run.run_id} "
+                           f"({options.n_particles} particles, Model-{options.vehicle_model})")
+        results.append(identify_workbook_run(wb, bridge, run.run_id, options, seed=seed + i))
+    return results

@@ -1,0 +1,74 @@
+"""``fe-update identify WORKBOOK.xlsx --model CALIBRATED.toml --out DIR``.
+
+Identifies the parameters of the truck of one workbook run from the bridge accelerations with a
+bootstrap particle filter over the calibrated FE bridge's modes. Uses the run's speed, lane,
+direction and entry time, the ``vehicles`` row (static axle loads -> axle masses with
+g = 9.81 m/s2, axle spacing, track width) and the ``profile`` sheet (the deck profile under the
+wheels) where present. Writes plots, ``report.xlsx``, ``report.html`` and
+``identification.json`` into DIR (atomically), and optionally the JSON to ``--json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from fe_update.errors import InputError
+from fe_update.identify.workbook_runs import identify_options, identify_workbook_run, select_run
+from fe_update.report.identify import write_report
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("identify", help="identify the test truck's parameters from a "
+                              "run's bridge accelerations (particle filter)")
+    p.add_argument("workbook", metavar="WORKBOOK.xlsx", help="field-test workbook with runs")
+    p.add_argument("--model", required=True, metavar="CALIBRATED.toml",
+                   help="bridge model file (the calibrated one)")
+    p.add_argument("--run", default=None, help="run_id (default: the first run)")
+    p.add_argument("--vehicle-model", type=int, default=1, help="1, 2 or 3 (default 1)")
+    p.add_argument("--particles", type=int, default=2000, help="number of particles")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--modes", type=int, default=20, help="FE modes in the VBI (default 20)")
+    p.add_argument("--noise-ratio", type=float, default=0.05,
+                   help="noise std as a fraction of the record RMS (default 0.05)")
+    p.add_argument("--prior-width", type=float, default=0.5,
+                   help="relative prior width around nominal values (default 0.5)")
+    p.add_argument("--substeps", type=int, default=None,
+                   help="Newmark steps per sample (default: from the highest mode)")
+    p.add_argument("--profile-interpolation", choices=("cubic", "linear"), default="cubic",
+                   help="road between the profile sheet's survey points (default cubic)")
+    p.add_argument("--json", default=None, metavar="OUT.json", help="also write the JSON here")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.set_defaults(func=run)
+
+
+def _options(args):
+    return identify_options(args.vehicle_model, args.particles, args.noise_ratio,
+                            args.prior_width, args.substeps)
+
+
+def run(args: argparse.Namespace) -> int:
+    from fe_update.model import load_model
+    from fe_update.outputs import check_output_folder
+    from fe_update.vbi.bridge import fe_bridge
+    from fe_update.workbook import read_workbook
+
+    options = _options(args)
+    if not 1 <= args.modes <= 200:
+        raise InputError(f"--modes = {args.modes}: expected 1..200")
+    inputs = (args.workbook, args.model)
+    check_output_folder(args.out, inputs)
+    wb = read_workbook(args.workbook)
+    select_run(wb, args.run)  # a bad --run fails before the FE work
+    model = load_model(args.model)
+    bridge = fe_bridge(model, args.modes)
+    res = identify_workbook_run(wb, bridge, args.run, options, seed=args.seed,
+                                profile_interpolation=args.profile_interpolation)
+    out = write_report(res, Path(args.out), json_path=Path(args.json) if args.json else None,
+                       inputs=inputs)
+    print(f"identified {len(res.names)} parameters of the truck of run {res.run_id} "
+          f"({options.n_particles} particles); report in {out}")
+    for i, n in enumerate(res.names):
+        print(f"  {n} ({res.aliases[i]}): {res.mean[i]:.5g} +- {res.std[i]:.3g} "
+              f"[{res.ci95[0, i]:.5g}, {res.ci95[1, i]:.5g}]")
+    return 0
