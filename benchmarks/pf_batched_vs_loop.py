@@ -31,6 +31,7 @@ from fe_update.model import load_model
 from fe_update.vbi.bridge import fe_bridge
 from fe_update.vbi.profile import measured_road
 from fe_update.vbi.solver import VBIStepper
+from fe_update.workbook import Profile
 
 N_PARTICLES = 2000
 LOOP_PARTICLES = 50
@@ -90,7 +91,8 @@ def main() -> None:
                  rear_suspension_N_m=nominal["rear_suspension_N_m"] * 0.9)
     chain = np.arange(-10.0, 35.0, 0.5)
     elev = 6.0 * np.sin(2 * np.pi * chain / 3.1) + 4.0 * np.sin(2 * np.pi * chain / 1.7)
-    road = measured_road(chain, elev, np.arange(-60.0, 84.0 + 0.025, 0.05))
+    road = measured_road(Profile(chainage_m=chain, elevation_mm=elev),
+                         np.arange(-60.0, 84.0 + 0.025, 0.05))
     sensors = np.array([[12.0, -1.2], [6.0, -1.2]])
     t, acc = simulate_run_record(bridge, dict(type="model1", **truth), 60.0, -1.5, 1, sensors,
                                  FS, 0.05, np.random.default_rng(1), 0.5, road=road)

@@ -20,9 +20,9 @@ sys.path.insert(0, str(ROOT))
 
 from fe_update.fe import modal_analysis
 from fe_update.model import load_model
+from fe_update.scenario import build_vehicle, load_scenario
 from fe_update.vbi import modal_bridge_from_modes, smooth_road
 from fe_update.vbi.direct_fe import direct_simulate, rayleigh_ratios
-from fe_update.vbi.scenario import build_vehicle, load_scenario
 from fe_update.vbi.solver import VBIStepper
 
 N_REPEAT = 7

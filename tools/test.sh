@@ -4,4 +4,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
 export MPLBACKEND=Agg
+# the layer contract of docs/architecture.md (import-linter, configured in pyproject.toml)
+.venv/bin/lint-imports --no-cache
 exec .venv/bin/python -m pytest tests -q "$@"

@@ -15,7 +15,7 @@ import pandas as pd
 
 from fe_update.errors import InputError
 from fe_update.outputs import check_output_folder, staged_folder
-from fe_update.vbi.scenario import prepare
+from fe_update.scenario import prepare
 
 
 def register(subparsers) -> None:

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from fe_update.conventions import kmh_to_m_s
 from fe_update.daf.codes import code_values, irc6_impact_factor, ohbdc_1983_dla
 from fe_update.daf.result import BandPanel, ContourPanel, CurvePanel, HistogramPanel, StudyResult
 from fe_update.daf.static import modal_point_influence, ss_point_influence, wheel_static_crawl
@@ -29,16 +30,12 @@ from fe_update.daf.statistics import (
     daf_statistics,
     ensemble_statistics,
 )
-from fe_update.daf.study_file import MASS_KEYS, BridgeSpec, RoadSpec, StudyFile
+from fe_update.daf.study_file import DEFAULT_SPEED_KMH, StudyFile
 from fe_update.errors import InputError
 from fe_update.progress import NO_PROGRESS
-from fe_update.vbi import beam_bridge, build_road, default_time_step, iso8608_profiles, simulate
-from fe_update.vbi import profile as vbi_profile
-from fe_update.vbi.vehicles import BUILDERS
-
-#: vehicle keys that are one number common to the batch (geometry, mode counts)
-_COMMON_KEYS = {"axle_spacing_m", "track_width_m", "body_length_m", "body_modes",
-                "front_axle_from_body_front_m", "front_axle_to_cg_m", "offsets_m"}
+from fe_update.scenario import build_bridge, build_road, build_vehicle, time_step
+from fe_update.scenario.specs import BridgeSpec, mass_keys
+from fe_update.vbi import simulate
 
 DEFINITION = (
     "DAF = max over the passage of the dynamic response / max of the static response, per "
@@ -86,59 +83,36 @@ def bridge_properties(spec: BridgeSpec, span_m: float | None = None) -> tuple[fl
 
 
 def make_bridge(spec: BridgeSpec, span_m: float | None = None, n_modes: int | None = None):
-    """Analytical simply supported beam (``fe_update.vbi.beam_bridge``) for a cell."""
+    """Analytical simply supported beam of a cell (:func:`fe_update.scenario.build_bridge`)."""
     L = spec.span_m if span_m is None else float(span_m)
-    EI, m = bridge_properties(spec, span_m)
-    return beam_bridge(L, EI, m, spec.modes if n_modes is None else int(n_modes),
-                       spec.damping_ratio, GJ_Nm2=spec.GJ_Nm2,
-                       polar_mass_kg_m=spec.polar_mass_kg_m, n_torsion_modes=spec.torsion_modes)
+    EI, _ = bridge_properties(spec, span_m)
+    return build_bridge(spec.model_copy(update={
+        "span_m": L, "EI_Nm2": EI, "modes": spec.modes if n_modes is None else int(n_modes)}))
 
 
 def make_vehicle(spec, n_batch: int, overrides: dict | None = None, mass_factor: float = 1.0):
-    """Batched VBI vehicle: every parameter repeated ``n_batch`` times (one per sample)."""
-    params = spec.model_dump(exclude={"type", "speed_kmh", "lane_y_m"})
-    params.update(overrides or {})
-    for key in MASS_KEYS[spec.type]:
-        params[key] = np.asarray(params[key], float) * mass_factor
-    batched = {}
-    for key, value in params.items():
-        if key in _COMMON_KEYS:
-            batched[key] = value
-        elif key == "loads_N":
-            batched[key] = np.tile(np.asarray(value, float), (n_batch, 1))
-        else:
-            batched[key] = np.full(n_batch, float(value))
-    if spec.type in ("moving_force", "sprung_mass"):
-        first = "loads_N" if spec.type == "moving_force" else "mass_kg"
-        args = [batched.pop(first)]
-        if spec.type == "sprung_mass":
-            args.append(batched.pop("stiffness_N_m"))
-        return BUILDERS[spec.type](*args, **batched)
-    return BUILDERS[spec.type](**batched)
+    """Batched VBI vehicle: ``n_batch`` identical members (one per sample), with the cell's
+    overrides and its mass factor on the sprung masses (:func:`fe_update.scenario.build_vehicle`)."""
+    overrides = dict(overrides or {})
+    if mass_factor != 1.0:
+        for key in mass_keys(spec):
+            overrides[key] = np.asarray(getattr(spec, key), float) * mass_factor
+    return build_vehicle(spec, n_batch, overrides)
 
 
-def make_road(spec: RoadSpec, span_m: float, vehicle_length_m: float, n_samples: int,
+def make_road(study: StudyFile, span_m: float, vehicle_length_m: float, n_samples: int,
               rng: np.random.Generator, settlement_m: float | None = None,
               road_class: str | None = None):
-    """Batched road over the approach, the bridge and the exit: ``RoadProfile``.
-
-    Mean profile = parabolic pre-camber over the span + approach settlement (cosine dip ending
-    at the entrance) + bumps; random part = ISO 8608 samples (``n_samples``), the same on both
-    wheel tracks. A smooth road has one (zero) sample that broadcasts over the batch.
-    """
-    x0 = -(spec.approach_m + vehicle_length_m + 1.0)
-    x1 = span_m + vehicle_length_m + 1.0
-    x = np.arange(x0, x1 + spec.dx_m, spec.dx_m)
-    depth = spec.settlement_depth_m if settlement_m is None else float(settlement_m)
-    mean = (vbi_profile.camber(x, [span_m], spec.camber_rise_m)
-            + vbi_profile.settlement(x, depth, spec.settlement_length_m))
-    for b in spec.bumps:
-        mean = mean + vbi_profile.bump(x, b.position_m, b.height_m, b.length_m)
-    if spec.profile == "smooth":
-        return build_road(x, mean, None, None, 1, spec.contact_length_m)
-    cls = spec.class_ if road_class is None else road_class
-    rough = iso8608_profiles(x, cls.upper(), rng, n_samples, band=spec.band_cycles_m)
-    return build_road(x, mean, rough, None, n_samples, spec.contact_length_m)
+    """Batched road of a cell (:func:`fe_update.scenario.build_road`): the study's road with the
+    cell's settlement depth and roughness class; a smooth road has one (zero) sample."""
+    update = {}
+    if settlement_m is not None:
+        update["settlement_depth_m"] = float(settlement_m)
+    if road_class is not None:
+        update["class_"] = road_class.upper()
+    road, _ = build_road(study.road.model_copy(update=update), span_m, [span_m],
+                         vehicle_length_m, rng, n_samples)
+    return road
 
 
 def daf_stations(study: StudyFile, span_m: float) -> np.ndarray:
@@ -165,12 +139,10 @@ def run_cell(study: StudyFile, rng: np.random.Generator, *, vehicle_spec=None,
     L = study.bridge.span_m if span_m is None else float(span_m)
     bridge = make_bridge(study.bridge, span_m, n_modes)
     vehicle = make_vehicle(vspec, s.samples, vehicle_overrides, mass_factor)
-    road = make_road(study.road, L, vehicle.length_m, s.samples, rng, settlement_m, road_class)
-    speed = (vspec.speed_kmh if speed_kmh is None else float(speed_kmh)) / 3.6
-    rough = study.road.profile == "iso8608"
-    dt = study.solver.time_step_s or default_time_step(
-        bridge, vehicle, speed, study.road.band_cycles_m[1] if rough else None,
-        study.solver.f_cap_hz, study.solver.min_steps)
+    road = make_road(study, L, vehicle.length_m, s.samples, rng, settlement_m, road_class)
+    speed = kmh_to_m_s(float(speed_kmh) if speed_kmh is not None
+                       else vspec.speed_kmh or DEFAULT_SPEED_KMH)
+    dt = time_step(study.solver, study.road, bridge, vehicle, speed)
     stations = daf_stations(study, L)
     if keep_response:
         stations = np.vstack([stations, [[L / 4, 0.0], [L / 2, 0.0], [3 * L / 4, 0.0]]])
@@ -548,40 +520,41 @@ def model_comparison(study: StudyFile, progress=None) -> StudyResult:
     return _result(study, rows, panels, acceptance, notes, t0)
 
 
+def _modes_sweep(study: StudyFile, key: str, values, cell_kwargs: Callable[[int], dict],
+                 figure: tuple[str, str, str], tick):
+    """Cells over a mode count, each on the same road samples (the same generator seed), so
+    only the modes differ. Returns (table rows, curve panel, notes)."""
+    cells = []
+    for n in values:
+        cells.append(run_cell(study, np.random.default_rng(study.study.seed),
+                              params={key: n}, **cell_kwargs(n)))
+        tick()
+    name, title, axis_label = figure
+    panel = CurvePanel(name, title, axis_label, "DAF",
+                       {"DAF": (values, [c.daf.mean for c in cells],
+                                [c.daf.std for c in cells])})
+    notes = [f"{axis_label} {n}: DAF {c.daf.mean:.4f}" for n, c in zip(values, cells)]
+    return [_cell_row(c) for c in cells], panel, notes
+
+
 def convergence(study: StudyFile, progress=None) -> StudyResult:
     """DAF vs number of bridge modes (and of Model-2 body modes); same roughness per cell."""
     t0 = time.perf_counter()
     g = study.grid
     tick = _ticker(progress)
-    seed = study.study.seed
-    rows, panels = [], []
-    bm = list(g.bridge_modes)
-    # the same generator seed in every cell: the same road samples, so only the modes differ
-    cells_b = []
-    for n in bm:
-        cells_b.append(run_cell(study, np.random.default_rng(seed), n_modes=n,
-                                params={"bridge_modes": n}))
-        tick()
-    rows += [_cell_row(c) for c in cells_b]
-    panels.append(CurvePanel("daf_vs_bridge_modes", "DAF vs number of bridge modes",
-                             "bridge modes", "DAF",
-                             {"DAF": (bm, [c.daf.mean for c in cells_b],
-                                      [c.daf.std for c in cells_b])}))
-    notes = [f"bridge modes {n}: DAF {c.daf.mean:.4f}" for n, c in zip(bm, cells_b)]
+    rows, panel, notes = _modes_sweep(study, "bridge_modes", list(g.bridge_modes),
+                                      lambda n: {"n_modes": n},
+                                      ("daf_vs_bridge_modes", "DAF vs number of bridge modes",
+                                       "bridge modes"), tick)
+    panels = [panel]
     if g.vehicle_body_modes:
-        vm = list(g.vehicle_body_modes)
-        cells_v = []
-        for n in vm:
-            cells_v.append(run_cell(study, np.random.default_rng(seed),
-                                    vehicle_overrides={"body_modes": n},
-                                    params={"vehicle_body_modes": n}))
-            tick()
-        rows += [_cell_row(c) for c in cells_v]
-        panels.append(CurvePanel("daf_vs_vehicle_modes", "DAF vs Model-2 body bending modes",
-                                 "vehicle body modes", "DAF",
-                                 {"DAF": (vm, [c.daf.mean for c in cells_v],
-                                          [c.daf.std for c in cells_v])}))
-        notes += [f"vehicle body modes {n}: DAF {c.daf.mean:.4f}" for n, c in zip(vm, cells_v)]
+        more, panel, more_notes = _modes_sweep(
+            study, "vehicle_body_modes", list(g.vehicle_body_modes),
+            lambda n: {"vehicle_overrides": {"body_modes": n}},
+            ("daf_vs_vehicle_modes", "DAF vs Model-2 body bending modes", "vehicle body modes"),
+            tick)
+        rows, notes = rows + more, notes + more_notes
+        panels.append(panel)
     return _result(study, rows, panels, [], notes, t0)
 
 

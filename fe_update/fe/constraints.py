@@ -43,6 +43,15 @@ class LinkTransformation:
         return (self.T.T @ A @ self.T).tocsr()
 
 
+def _cross_terms(r: np.ndarray) -> list[tuple[int, int, np.ndarray]]:
+    """(translation component, rotation component, coefficient (n_link,)) of θ × r for the
+    offsets r (n_link, 3) of the slaves from their masters."""
+    ux, uy, uz, rx, ry, rz = range(6)
+    return [(ux, ry, r[:, 2]), (ux, rz, -r[:, 1]),
+            (uy, rz, r[:, 0]), (uy, rx, -r[:, 2]),
+            (uz, rx, r[:, 1]), (uz, ry, -r[:, 0])]
+
+
 def rigid_link_transformation(nodes: np.ndarray, links: np.ndarray,
                               free_slave_dofs: tuple[int, ...] = ()) -> LinkTransformation:
     """Build T for rigid links ``links`` ((n_link, 2) [slave, master]) among ``nodes`` (n, 3).
@@ -62,12 +71,7 @@ def rigid_link_transformation(nodes: np.ndarray, links: np.ndarray,
     free = np.zeros(DOF_PER_NODE, dtype=bool)
     free[list(free_slave_dofs)] = True
 
-    # (translation component, rotation component, coefficient) of θ × r
-    r = nodes[slaves] - nodes[masters]
-    ux, uy, uz, rx, ry, rz = range(6)
-    cross_terms = [(ux, ry, r[:, 2]), (ux, rz, -r[:, 1]),
-                   (uy, rz, r[:, 0]), (uy, rx, -r[:, 2]),
-                   (uz, rx, r[:, 1]), (uz, ry, -r[:, 0])]
+    cross_terms = _cross_terms(nodes[slaves] - nodes[masters])
     for t_comp, r_comp, coef in cross_terms:
         if free[t_comp] and np.any(coef != 0.0):
             raise ValueError(f"rigid links: free slave DOF {t_comp} has an offset term; "

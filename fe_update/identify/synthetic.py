@@ -11,7 +11,7 @@ import numpy as np
 
 from fe_update.conventions import RECORD_SIGN
 from fe_update.errors import InputError
-from fe_update.vbi import vehicles as vbi_vehicles
+from fe_update.scenario import build_vehicle
 from fe_update.vbi.profile import RoadProfile, smooth_road
 from fe_update.vbi.solver import simulate
 from fe_update.vbi.vehicles import VehicleModel
@@ -22,15 +22,10 @@ OVERSAMPLING = 16
 
 def vehicle_from_params(vehicle_params) -> VehicleModel:
     """A single VehicleModel from a dict with ``type`` (model1 | model2 | model3 | sprung_mass |
-    moving_force) and that builder's keys, or a VehicleModel passed through."""
+    moving_force) and that type's keys (validated), or a VehicleModel passed through."""
     if isinstance(vehicle_params, VehicleModel):
         return vehicle_params
-    kw = dict(vehicle_params)
-    kind = kw.pop("type", None)
-    if kind not in vbi_vehicles.BUILDERS:
-        raise InputError(f"vehicle type = {kind!r}: expected one of "
-                         f"{sorted(vbi_vehicles.BUILDERS)}")
-    return vbi_vehicles.BUILDERS[kind](**kw)
+    return build_vehicle(vehicle_params)
 
 
 def simulate_run_record(bridge, vehicle_params, speed_kmh: float, lane_y_m: float,

@@ -25,6 +25,7 @@ import numpy as np
 from fe_update.conventions import GRAVITY_M_S2
 from fe_update.errors import InputError
 from fe_update.identify.priors import ParameterPrior, PriorSet
+from fe_update.scenario import vehicle_from_keys
 from fe_update.vbi import vehicles as vbi_vehicles
 from fe_update.vbi.vehicles import MODEL3_CORNERS
 
@@ -140,4 +141,4 @@ def build_vehicles(vehicle_model: int, fixed: dict[str, float], names: list[str]
     kw = dict(fixed)
     for j, n in enumerate(names):
         kw[n] = theta[:, j]
-    return vbi_vehicles.BUILDERS[KIND[vehicle_model]](**kw)
+    return vehicle_from_keys(KIND[vehicle_model], kw)

@@ -62,28 +62,16 @@ def surveyed_road(wb, length_m, interpolation: str = "cubic"):
     distort the profile's slope (the wheels' vertical velocity), a model error that biased the
     identified stiffnesses by several percent on the example workbook. ``interpolation`` =
     ``linear`` gives the chords (a survey of a road known to be piecewise linear)."""
-    from scipy.interpolate import CubicSpline
-
-    from fe_update.vbi.profile import build_road, smooth_road
+    from fe_update.vbi.profile import build_road, smooth_road, survey_tracks
 
     if wb.profile is None:
         return smooth_road(-ROAD_RUNOUT_M, length_m + ROAD_RUNOUT_M)
     x = np.arange(-ROAD_RUNOUT_M, length_m + ROAD_RUNOUT_M + ROAD_DX_M / 2, ROAD_DX_M)
-    p = wb.profile
-    ch, order = np.unique(np.asarray(p.chainage_m, float), return_index=True)
-    if ch.size < 4:
-        raise InputError(f"{wb.path}: sheet 'profile' has {ch.size} distinct chainages; "
+    n_points = np.unique(np.asarray(wb.profile.chainage_m, float)).size
+    if n_points < 4:
+        raise InputError(f"{wb.path}: sheet 'profile' has {n_points} distinct chainages; "
                          f"expected at least 4 survey points")
-
-    def track(values_mm):
-        v = np.asarray(values_mm, float)[order] * 1e-3
-        if interpolation == "linear":
-            return np.interp(x, ch, v)
-        return CubicSpline(ch, v)(np.clip(x, ch[0], ch[-1]))
-
-    centre = track(p.elevation_mm)
-    left = track(p.left_mm) if p.left_mm is not None else centre
-    right = track(p.right_mm) if p.right_mm is not None else centre
+    left, right = survey_tracks(wb.profile, x, interpolation)
     return build_road(x, None, left[None], right[None], 1)
 
 

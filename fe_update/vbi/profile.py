@@ -197,22 +197,37 @@ def build_road(
     return RoadProfile(x, elev)
 
 
-def measured_road(
-    chainage_m, elevation_mm, x, left_mm=None, right_mm=None, contact_length_m: float = 0.0
-) -> RoadProfile:
-    """Measured profile (workbook ``profile`` sheet) resampled onto the uniform grid x (m).
+def survey_tracks(profile, x, interpolation: str = "linear") -> tuple[np.ndarray, np.ndarray]:
+    """Left and right wheel-path elevations (n_x,) m on the grid x from a surveyed profile.
 
-    elevation_mm used for both tracks unless left_mm/right_mm are given; off the measured range
-    the end values hold.
+    ``profile`` has ``chainage_m`` (strictly increasing), ``elevation_mm`` (centreline) and
+    optional ``left_mm`` / ``right_mm`` (None: the centreline is used); end values hold beyond
+    the survey. ``interpolation``: "linear" (chords between survey points) or "cubic" (a cubic
+    spline through them, which keeps the slope of a smooth road; see
+    :func:`fe_update.identify.workbook_runs.surveyed_road`).
     """
-    ch = np.asarray(chainage_m, float)
-    order = np.argsort(ch)
-    ch = ch[order]
+    ch = np.asarray(profile.chainage_m, float)
+    x = np.asarray(x, float)
 
-    def track(v):
-        return np.interp(x, ch, np.asarray(v, float)[order] * 1e-3)
+    def track(values_mm):
+        v = np.asarray(values_mm, float) * 1e-3
+        if interpolation == "linear":
+            return np.interp(x, ch, v)
+        if interpolation == "cubic":
+            from scipy.interpolate import CubicSpline
 
-    centre = track(elevation_mm)
-    left = track(left_mm) if left_mm is not None else centre
-    right = track(right_mm) if right_mm is not None else centre
+            return CubicSpline(ch, v)(np.clip(x, ch[0], ch[-1]))
+        raise InputError(f"profile interpolation = {interpolation!r}: expected 'linear' or "
+                         "'cubic'")
+
+    centre = track(profile.elevation_mm)
+    left = track(profile.left_mm) if profile.left_mm is not None else centre
+    right = track(profile.right_mm) if profile.right_mm is not None else centre
+    return left, right
+
+
+def measured_road(profile, x, contact_length_m: float = 0.0,
+                  interpolation: str = "linear") -> RoadProfile:
+    """A measured road (workbook ``profile`` sheet) on the uniform grid x (m), one member."""
+    left, right = survey_tracks(profile, x, interpolation)
     return build_road(x, None, left[None], right[None], 1, contact_length_m)

@@ -26,7 +26,7 @@ damping_ratio = 0.0
 
 [vehicle]
 type = "moving_force"
-loads_N = [{P}]
+axle_loads_N = [{P}]
 speed_kmh = 120.0
 
 [road]
@@ -34,7 +34,7 @@ profile = "smooth"
 approach_m = 0.0
 
 [solver]
-time_step_s = 2e-4
+dt_s = 2e-4
 """
 
 
@@ -63,7 +63,7 @@ def test_cli_smooth_road_report_matches_fryba(tmp_path, capsys):
     (('profile = "smooth"', 'profile = "smooth"\nclass = "Q"'), "road.class"),
     (('type = "response_statistics"', 'type = "span_speed"'), "grid.speeds_kmh"),
     (("samples = 3", "samples = 0"), "study.samples"),
-    (("loads_N", "loads_N = 1\nx_loads"), "vehicle"),
+    (("axle_loads_N", "axle_loads_N = 1\nx_loads"), "vehicle"),
 ])
 def test_bad_study_is_one_line_exit_2_and_old_output_kept(tmp_path, capsys, edit, needle):
     """Unknown key, bad value, missing grid: exit 2, one 'error:' line naming the key, no

@@ -32,9 +32,9 @@ def _study(speed_kmh, static="closed_form"):
         "study": {"type": "response_statistics", "samples": 4, "seed": 3, "static": static},
         "bridge": {"span_m": L, "EI_Nm2": EI, "mass_kg_m": M, "modes": 12,
                    "damping_ratio": 0.0},
-        "vehicle": {"type": "moving_force", "loads_N": [P], "speed_kmh": speed_kmh},
+        "vehicle": {"type": "moving_force", "axle_loads_N": [P], "speed_kmh": speed_kmh},
         "road": {"profile": "smooth", "approach_m": 0.0},
-        "solver": {"time_step_s": 2e-4},
+        "solver": {"dt_s": 2e-4},
     })
 
 
@@ -75,7 +75,7 @@ def test_frequency_relation_scaling():
     study = parse_study({
         "study": {"type": "span_speed"},
         "bridge": {"span_m": 25.0, "EI_Nm2": EI, "mass_kg_m": M},
-        "vehicle": {"type": "moving_force", "loads_N": [P]},
+        "vehicle": {"type": "moving_force", "axle_loads_N": [P]},
         "grid": {"spans_m": [15.0, 35.0], "speeds_kmh": [60.0]},
     })
     for span in (15.0, 35.0):
@@ -107,9 +107,9 @@ def test_moment_daf_with_modal_static_matches_fryba_truncated():
         "study": {"type": "response_statistics", "samples": 2, "response": "moment",
                   "static": "modal"},
         "bridge": {"span_m": L, "EI_Nm2": EI, "mass_kg_m": M, "modes": n, "damping_ratio": 0.0},
-        "vehicle": {"type": "moving_force", "loads_N": [P], "speed_kmh": 150.0},
+        "vehicle": {"type": "moving_force", "axle_loads_N": [P], "speed_kmh": 150.0},
         "road": {"profile": "smooth", "approach_m": 0.0},
-        "solver": {"time_step_s": 1e-4}})
+        "solver": {"dt_s": 1e-4}})
     daf = run_cell(study, np.random.default_rng(0)).daf
     v = 150.0 / 3.6
     t = np.linspace(0.0, L / v, 20001)
@@ -126,9 +126,9 @@ def test_span_daf_is_maximum_over_stations_fryba():
                   "span_stations": 21, "static": "closed_form"},
         "bridge": {"span_m": L, "EI_Nm2": EI, "mass_kg_m": M, "modes": 12,
                    "damping_ratio": 0.0},
-        "vehicle": {"type": "moving_force", "loads_N": [P], "speed_kmh": 200.0},
+        "vehicle": {"type": "moving_force", "axle_loads_N": [P], "speed_kmh": 200.0},
         "road": {"profile": "smooth", "approach_m": 0.0},
-        "solver": {"time_step_s": 2e-4}})
+        "solver": {"dt_s": 2e-4}})
     daf = run_cell(study, np.random.default_rng(0)).daf
     v = 200.0 / 3.6
     x = np.linspace(0.0, L, 23)[1:-1]

@@ -42,7 +42,7 @@ def case(tmp_path_factory):
     chain = np.arange(-10.0, 35.0, 0.5)
     elev = 6.0 * np.sin(2 * np.pi * chain / 3.1) + 4.0 * np.sin(2 * np.pi * chain / 1.7)
     x = np.arange(-60.0, 84.0 + 0.025, 0.05)
-    road = measured_road(chain, elev, x)
+    road = measured_road(Profile(chainage_m=chain, elevation_mm=elev), x)
     sensors = [Sensor("A1", 12.0, -1.2), Sensor("A2", 6.0, -1.2)]
     xy = np.array([[s.x_m, s.y_m] for s in sensors])
     t, acc = simulate_run_record(bridge, dict(type="model1", **truth), 60.0, -1.5, 1, xy, FS,

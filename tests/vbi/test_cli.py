@@ -49,7 +49,7 @@ def test_batch_writes_mean_and_std(tmp_path):
     assert main(["simulate", str(scn), "--out", str(tmp_path / "b"), "--samples", "3"]) == 0
     mean = pd.read_csv(tmp_path / "b" / "response.csv")
     std = pd.read_csv(tmp_path / "b" / "response_std.csv")
-    from fe_update.vbi.scenario import prepare
+    from fe_update.scenario import prepare
 
     res = prepare(scn, samples=3).stepper.simulate()
     keep = res.time_s >= -1e-12
@@ -87,7 +87,7 @@ def test_measured_profile_from_workbook(tmp_path):
     the road under the wheels equals the surveyed elevations (mm -> m) at the surveyed
     chainages within 0.1 mm (the survey is resampled on the 0.02 m road grid), and the run
     writes the spec columns."""
-    from fe_update.vbi.scenario import prepare
+    from fe_update.scenario import prepare
 
     scn = tmp_path / "measured.toml"
     scn.write_text(
