@@ -12,7 +12,7 @@ from fe_update.cli.progress import TerminalProgress
 from fe_update.daf.studies import run_study
 from fe_update.daf.study_file import load_study
 from fe_update.errors import InputError
-from fe_update.outputs import check_output_folder
+from fe_update.outputs import check_output_folder, staged_folder
 from fe_update.report.daf import write_report
 
 
@@ -42,7 +42,9 @@ def run(args) -> int:
     progress = TerminalProgress(quiet=args.quiet)
     result = run_study(study, progress=progress)
     progress.close()
-    out = write_report(result, args.out, inputs=[args.study])
+    with staged_folder(args.out, [args.study]) as tmp:
+        write_report(result, tmp)
+    out = Path(args.out).resolve()
     print(f"{study.study.type}: {len(result.table)} cells in {result.elapsed_s:.1f} s -> "
           f"{out / 'report.html'}")
     return 0

@@ -11,6 +11,8 @@ wheels) where present. Writes plots, ``report.xlsx``, ``report.html`` and
 from __future__ import annotations
 
 import argparse
+import json
+import os
 from pathlib import Path
 
 from fe_update.errors import InputError
@@ -47,9 +49,16 @@ def _options(args):
                             args.prior_width, args.substeps)
 
 
+def _write_json(doc: dict, target: Path) -> None:
+    """``--json``: the report's JSON document, through a temporary file (replaced atomically)."""
+    tmp = target.with_name(f".{target.name}.tmp")
+    tmp.write_text(json.dumps(doc, indent=2), encoding="utf-8")
+    os.replace(tmp, target)
+
+
 def run(args: argparse.Namespace) -> int:
     from fe_update.model import load_model
-    from fe_update.outputs import check_output_folder
+    from fe_update.outputs import check_output_folder, staged_folder
     from fe_update.vbi.bridge import fe_bridge
     from fe_update.workbook import read_workbook
 
@@ -64,8 +73,11 @@ def run(args: argparse.Namespace) -> int:
     bridge = fe_bridge(model, args.modes)
     res = identify_workbook_run(wb, bridge, args.run, options, seed=args.seed,
                                 profile_interpolation=args.profile_interpolation)
-    out = write_report(res, Path(args.out), json_path=Path(args.json) if args.json else None,
-                       inputs=inputs)
+    with staged_folder(args.out, inputs) as tmp:
+        write_report(res, tmp)
+    out = Path(args.out)
+    if args.json:
+        _write_json(res.to_json(), Path(args.json))
     print(f"identified {len(res.names)} parameters of the truck of run {res.run_id} "
           f"({options.n_particles} particles); report in {out}")
     for i, n in enumerate(res.names):

@@ -9,18 +9,14 @@ record with the same true parameters, giving a table of errors versus the truth:
 - ``particles``  : number of particles.
 
 The base case (:class:`StudyCase`) is the 25 m simply supported beam of the identification
-tests with ISO 8608 class B roughness. Tables have one row per setting; plots show the absolute
-error of each parameter versus the setting.
+tests with ISO 8608 class B roughness. Tables have one row per setting (the plots are drawn by
+:mod:`fe_update.report.identify_studies`).
 """
 
 from __future__ import annotations
 
 import time
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field
@@ -117,23 +113,3 @@ def run_study(name: str, base: StudyCase | None = None, settings=None) -> pd.Dat
         case = base.model_copy(update={field: value})
         rows.append({field: value, **run_case(case)})
     return pd.DataFrame(rows)
-
-
-def plot_study(name: str, table: pd.DataFrame, path) -> None:
-    """Absolute error of each parameter (and the mean) versus the varied setting."""
-    field, _, label = STUDIES[name]
-    cols = [c for c in table.columns if c.endswith("_err_pct")]
-    fig, ax = plt.subplots(figsize=(7, 3.6))
-    pos = np.arange(len(table))
-    for c in cols:
-        ax.plot(pos, table[c].abs(), "o-", lw=1, ms=4, label=c[:-8])
-    ax.plot(pos, table["mean_abs_err_pct"], "k-", lw=2.5, label="mean")
-    ax.set_xticks(pos, [f"{v:g}" for v in table[field]])
-    ax.set_xlabel(label)
-    ax.set_ylabel("|error| vs truth (%)")
-    ax.set_title(f"identification study: {name}")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=6, ncol=2)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)

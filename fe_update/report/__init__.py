@@ -1,12 +1,23 @@
 """Reports: every xlsx, self-contained HTML and PNG the commands write.
 
-``update_*`` (model update), :mod:`.identify`, :mod:`.daf`, :mod:`.oma` and :mod:`.vbi`.
-Report writers fill a folder they are given; the commands stage it
-(:func:`fe_update.outputs.staged_folder`)."""
+:mod:`.kit` is what they share (page shell and CSS, tables, figure embedding, xlsx); the
+writers are ``update_*`` (model update), :mod:`.identify`, :mod:`.identify_studies`,
+:mod:`.daf`, :mod:`.oma` and :mod:`.vbi`. Report writers fill a folder they are given; the
+commands stage it (:func:`fe_update.outputs.staged_folder`).
+
+matplotlib's Agg backend is chosen here, once, before any writer imports pyplot: reports are
+files, never windows, and no other module calls ``matplotlib.use``.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+# the writers import pyplot, so they come after the backend is chosen
 
 from fe_update.report.update_figures import all_figures, write_figures
 from fe_update.report.update_html import render_html, write_html

@@ -1,25 +1,20 @@
-"""Identification report: PNG plots, ``report.xlsx`` and a self-contained ``report.html``.
-
-Only this layer (and the CLI) touches files. Everything is written into a temporary folder
-beside ``out_dir`` which is then renamed into place, so a failed run leaves nothing half-written.
-"""
+"""Identification report: PNG plots, ``report.xlsx``, a self-contained ``report.html`` and
+``identification.json``, written into the folder it is given (the command stages it)."""
 
 from __future__ import annotations
 
-import base64
-import html
 import json
-import os
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
 from fe_update.identify.result import IdentificationResult
+from fe_update.report import kit
+
+#: label of the time axis of every plot
+_TIME = "time since entry (s)"
 
 
 def parameter_table(res: IdentificationResult, truth: dict | None = None) -> pd.DataFrame:
@@ -39,7 +34,7 @@ def parameter_table(res: IdentificationResult, truth: dict | None = None) -> pd.
     return pd.DataFrame(rows)
 
 
-def _plot_progressive(res: IdentificationResult, path: Path) -> None:
+def _plot_progressive(res: IdentificationResult) -> plt.Figure:
     p = len(res.names)
     ncol = 2 if p > 1 else 1
     nrow = int(np.ceil(p / ncol))
@@ -52,67 +47,55 @@ def _plot_progressive(res: IdentificationResult, path: Path) -> None:
         ax.fill_between(res.time_s, m - 2 * s, m + 2 * s, color="C0", alpha=0.25,
                         label="mean +- 2 std")
         ax.plot(res.time_s, m, color="C0", label="posterior mean")
-        ax.set_title(f"{res.names[i]} ({res.aliases[i]})", fontsize=9)
-        ax.set_xlabel("time since entry (s)")
-        ax.grid(alpha=0.3)
+        kit.finish_axes(ax, _TIME, title=f"{res.names[i]} ({res.aliases[i]})", title_size=9)
     axes.flat[0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
 
 
-def _plot_ess(res: IdentificationResult, path: Path) -> None:
+def _plot_ess(res: IdentificationResult) -> plt.Figure:
     fig, ax = plt.subplots(figsize=(7, 2.8))
     ax.plot(res.time_s, res.ess, lw=1)
     r = res.resampled
     ax.plot(res.time_s[r], res.ess[r], "r.", ms=3, label="resampled after this step")
-    ax.set_xlabel("time since entry (s)")
-    ax.set_ylabel("ESS")
-    ax.set_title(f"effective sample size (N = {res.n_particles})")
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
+    kit.finish_axes(ax, _TIME, "ESS", f"effective sample size (N = {res.n_particles})",
+                    legend=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
 
 
-def _plot_forces(res: IdentificationResult, path: Path) -> None:
+def _plot_forces(res: IdentificationResult) -> plt.Figure:
     fig, ax = plt.subplots(figsize=(7, 3.2))
     for j, lab in enumerate(res.wheel_labels):
         ax.plot(res.time_s, res.contact_force_N[:, j] / 1e3, color=f"C{j}", label=lab)
         ax.axhline(res.static_wheel_load_N[j] / 1e3, color=f"C{j}", ls="--", lw=0.8)
-    ax.set_xlabel("time since entry (s)")
-    ax.set_ylabel("interaction force (kN)")
-    ax.set_title("re-simulated axle forces (posterior mean); dashed: static loads")
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
+    kit.finish_axes(ax, _TIME, "interaction force (kN)",
+                    "re-simulated axle forces (posterior mean); dashed: static loads", legend=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
 
 
-def _plot_acc(res: IdentificationResult, path: Path) -> None:
+def _plot_acc(res: IdentificationResult) -> plt.Figure:
     s = len(res.sensor_ids)
     fig, axes = plt.subplots(s, 1, figsize=(7, 2.4 * s), squeeze=False)
     for j, ax in enumerate(axes[:, 0]):
         ax.plot(res.time_s, res.measured_acc_m_s2[:, j], color="0.6", lw=0.8, label="measured")
         ax.plot(res.time_s, res.predicted_acc_m_s2[:, j], color="C3", lw=1,
                 label="predicted (posterior mean)")
-        ax.set_title(f"sensor {res.sensor_ids[j]}", fontsize=9)
-        ax.set_ylabel("acc (m/s2)")
-        ax.grid(alpha=0.3)
-    axes[-1, 0].set_xlabel("time since entry (s)")
+        kit.finish_axes(ax, ylabel="acc (m/s2)", title=f"sensor {res.sensor_ids[j]}",
+                        title_size=9)
+    axes[-1, 0].set_xlabel(_TIME)
     axes[0, 0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
 
 
 PLOTS = {"progressive_estimates.png": _plot_progressive, "ess.png": _plot_ess,
          "axle_forces.png": _plot_forces, "acceleration_fit.png": _plot_acc}
 
 
-def _write_xlsx(res: IdentificationResult, path: Path, truth: dict | None) -> None:
+def _history_tables(res: IdentificationResult) -> dict[str, pd.DataFrame]:
+    """The time series sheets: progressive estimates, axle forces, accelerations."""
     hist = {"time_s": res.time_s}
     for i, n in enumerate(res.names):
         hist[f"{n}_mean"] = res.history_mean[:, i]
@@ -127,56 +110,45 @@ def _write_xlsx(res: IdentificationResult, path: Path, truth: dict | None) -> No
     for j, sid in enumerate(res.sensor_ids):
         acc[f"measured_{sid}"] = res.measured_acc_m_s2[:, j]
         acc[f"predicted_{sid}"] = res.predicted_acc_m_s2[:, j]
-    info = pd.DataFrame({"key": ["run", "vehicle_model", "particles", "seed", "log_likelihood"]
+    return {"progressive": pd.DataFrame(hist), "axle_forces": pd.DataFrame(forces),
+            "acceleration": pd.DataFrame(acc)}
+
+
+def _info_table(res: IdentificationResult) -> pd.DataFrame:
+    return pd.DataFrame({"key": ["run", "vehicle_model", "particles", "seed", "log_likelihood"]
                          + [f"noise_std_m_s2_{s}" for s in res.sensor_ids],
                          "value": [res.run_id, res.vehicle_model, res.n_particles, res.seed,
                                    res.log_likelihood] + list(res.noise_std_m_s2)})
-    with pd.ExcelWriter(path, engine="openpyxl") as xw:
-        parameter_table(res, truth).to_excel(xw, sheet_name="parameters", index=False)
-        pd.DataFrame(hist).to_excel(xw, sheet_name="progressive", index=False)
-        pd.DataFrame(forces).to_excel(xw, sheet_name="axle_forces", index=False)
-        pd.DataFrame(acc).to_excel(xw, sheet_name="acceleration", index=False)
-        info.to_excel(xw, sheet_name="info", index=False)
 
 
-def _write_html(res: IdentificationResult, folder: Path, truth: dict | None) -> None:
-    table = parameter_table(res, truth).to_html(index=False, float_format=lambda v: f"{v:.5g}",
-                                                na_rep="")
-    imgs = []
-    for name in PLOTS:
-        data = base64.b64encode((folder / name).read_bytes()).decode("ascii")
-        imgs.append(f'<h2>{html.escape(name[:-4].replace("_", " "))}</h2>'
-                    f'<img src="data:image/png;base64,{data}" alt="{html.escape(name)}">')
+def write_xlsx(res: IdentificationResult, path: Path, truth: dict | None = None) -> Path:
+    """``report.xlsx``: parameters, progressive, axle_forces, acceleration, info."""
+    return kit.write_xlsx(path, {"parameters": parameter_table(res, truth),
+                                 **_history_tables(res), "info": _info_table(res)})
+
+
+def render_html(res: IdentificationResult, pngs: dict[str, bytes],
+                truth: dict | None = None) -> str:
+    """The report as one HTML string (``pngs``: plot file name -> PNG bytes)."""
+    table = kit.html_table(parameter_table(res, truth), ".5g", na_rep="")
     fixed = ", ".join(f"{k} = {v:.4g}" for k, v in res.fixed.items()) or "none"
-    doc = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>identification "
-           f"{html.escape(res.run_id)}</title><style>body{{font-family:sans-serif;margin:2em}}"
-           f"table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:3px 6px}}"
-           f"img{{max-width:100%}}</style></head><body>"
-           f"<h1>Vehicle identification, run {html.escape(res.run_id)}, Model-"
-           f"{res.vehicle_model}</h1><p>Bootstrap particle filter, {res.n_particles} particles, "
-           f"seed {res.seed}. Held at nominal values: {html.escape(fixed)}.</p>{table}"
-           + "".join(imgs) + "</body></html>")
-    (folder / "report.html").write_text(doc, encoding="utf-8")
+    intro = kit.paragraph(f"Bootstrap particle filter, {res.n_particles} particles, "
+                          f"seed {res.seed}. Held at nominal values: {fixed}.")
+    figures = [kit.Section(name[:-4].replace("_", " "), [kit.figure_html(name, png)])
+               for name, png in pngs.items()]
+    return kit.page(f"identification {res.run_id}", [intro, table, *figures],
+                    heading=f"Vehicle identification, run {res.run_id}, "
+                            f"Model-{res.vehicle_model}")
 
 
-def write_report(res: IdentificationResult, out_dir: Path, truth: dict | None = None,
-                 json_path: Path | None = None, inputs=()) -> Path:
-    """Write plots, ``report.xlsx``, ``report.html`` and ``identification.json`` into
-    ``out_dir`` atomically (temp folder, then rename; an existing ``out_dir`` is replaced).
-    ``json_path`` (optional) receives the same JSON document, also written via a temp file."""
-    from fe_update.outputs import staged_folder
-
-    out_dir = Path(out_dir)
-    doc = json.dumps(res.to_json(), indent=2)
-    with staged_folder(out_dir, inputs) as tmp:
-        for name, fn in PLOTS.items():
-            fn(res, tmp / name)
-        _write_xlsx(res, tmp / "report.xlsx", truth)
-        _write_html(res, tmp, truth)
-        (tmp / "identification.json").write_text(doc, encoding="utf-8")
-    if json_path is not None:
-        json_path = Path(json_path)
-        tmp_json = json_path.with_name(f".{json_path.name}.tmp")
-        tmp_json.write_text(doc, encoding="utf-8")
-        os.replace(tmp_json, json_path)
-    return out_dir
+def write_report(res: IdentificationResult, folder: Path, truth: dict | None = None) -> Path:
+    """Fill ``folder`` (made if missing) with the plots, ``report.xlsx``, ``report.html`` and
+    ``identification.json``; returns ``folder``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    pngs = {name: kit.figure_png(plot(res)) for name, plot in PLOTS.items()}
+    kit.write_pngs(pngs, folder, suffix="")
+    write_xlsx(res, folder / "report.xlsx", truth)
+    kit.write_text(folder / "report.html", render_html(res, pngs, truth))
+    kit.write_text(folder / "identification.json", json.dumps(res.to_json(), indent=2))
+    return folder

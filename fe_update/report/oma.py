@@ -4,13 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
 from fe_update.oma.identify import OMAResult
+from fe_update.report import kit
 
 DPI = 120
 
@@ -83,8 +81,7 @@ def plot_singular_values(result: OMAResult, path: str | Path) -> Path:
 
 def _save(fig, path: str | Path) -> Path:
     path = Path(path)
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
+    path.write_bytes(kit.figure_png(fig, DPI))
     return path
 
 

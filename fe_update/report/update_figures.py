@@ -1,17 +1,14 @@
-"""Report figures of a model update (matplotlib, Agg). Each function returns a Figure."""
+"""Report figures of a model update. Each function returns a matplotlib Figure."""
 
 from __future__ import annotations
 
-import io
 import itertools
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from fe_update.report import kit
 from fe_update.updating.calibrate import CalibrationResult
 from fe_update.updating.design import to_coded
 from fe_update.updating.objective import FrequencyObjective
@@ -211,11 +208,8 @@ FIGURES = {
 
 
 def render_png(fig: plt.Figure, dpi: int = 120) -> bytes:
-    """PNG bytes of a figure; the figure is closed."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
-    return buf.getvalue()
+    """PNG bytes of a figure, cropped to its content; the figure is closed."""
+    return kit.figure_png(fig, dpi, tight_bbox=True)
 
 
 def all_figures(res: CalibrationResult) -> dict[str, bytes]:
@@ -224,10 +218,4 @@ def all_figures(res: CalibrationResult) -> dict[str, bytes]:
 
 
 def write_figures(pngs: dict[str, bytes], folder: str | Path) -> dict[str, Path]:
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    out = {}
-    for name, data in pngs.items():
-        out[name] = folder / f"{name}.png"
-        out[name].write_bytes(data)
-    return out
+    return kit.write_pngs(pngs, folder)

@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from fe_update.report import kit
+from fe_update.report.kit import Block
 from fe_update.updating.calibrate import CalibrationResult
 
 SHEETS = ("summary", "parameters", "design", "rs_coefficients", "rs_statistics", "ga_log",
@@ -147,19 +149,8 @@ def report_tables(res: CalibrationResult) -> dict[str, pd.DataFrame]:
 
 def write_xlsx(res: CalibrationResult, path: str | os.PathLike) -> Path:
     """Write the Excel report. ``mac`` holds the updated MAC matrix and, below it, the initial."""
-    path = Path(path)
     tables = report_tables(res)
-    with pd.ExcelWriter(path, engine="openpyxl") as xl:
-        for name in SHEETS:
-            if name == "mac":
-                continue
-            tables[name].to_excel(xl, sheet_name=name, index=False)
-        upd, ini = tables["mac"], tables["mac_initial"]
-        pd.DataFrame({"MAC": ["updated model"]}).to_excel(xl, sheet_name="mac", index=False,
-                                                         header=False)
-        upd.to_excel(xl, sheet_name="mac", startrow=1)
-        start = len(upd) + 4
-        pd.DataFrame({"MAC": ["initial model"]}).to_excel(xl, sheet_name="mac", index=False,
-                                                         header=False, startrow=start - 1)
-        ini.to_excel(xl, sheet_name="mac", startrow=start)
-    return path
+    sheets = {name: tables[name] for name in SHEETS if name != "mac"}
+    sheets["mac"] = [Block(tables["mac"], "updated model", index=True),
+                     Block(tables["mac_initial"], "initial model", index=True)]
+    return kit.write_xlsx(path, sheets)

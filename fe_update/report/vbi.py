@@ -1,63 +1,66 @@
-"""Plots of a VBI passage (PNG). Only the CLI layer calls these."""
+"""Plots of a VBI passage (PNG), written into the folder the command gives."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
+from fe_update.report import kit
 from fe_update.vbi.solver import VBIResponse
+
+#: label of the time axis of the response plots
+_TIME = "time from entrance (s)"
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    path.write_bytes(kit.figure_png(fig, 110))
+    return path
+
+
+def _station_plot(t, data, labels, ylabel: str) -> plt.Figure:
+    """``data (batch, n, stations)``: the batch mean per station, +- std band for a batch."""
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for j, lab in enumerate(labels):
+        ax.plot(t, data[:, :, j].mean(0), label=f"x = {lab} m")
+        if data.shape[0] > 1:
+            m, s = data[:, :, j].mean(0), data[:, :, j].std(0)
+            ax.fill_between(t, m - s, m + s, alpha=0.25)
+    kit.finish_axes(ax, _TIME, ylabel)
+    ax.legend()
+    return fig
+
+
+def _contact_plot(res: VBIResponse) -> plt.Figure:
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for w, name in enumerate(res.wheel_names):
+        (line,) = ax.plot(res.time_s, res.contact_N[:, :, w].mean(0) / 1e3, label=name)
+        ax.axhline(res.static_load_N[:, w].mean() / 1e3, color=line.get_color(), ls="--", lw=0.8)
+    kit.finish_axes(ax, _TIME, "contact force (kN), static dashed")
+    ax.legend()
+    return fig
+
+
+def _profile_plot(road) -> plt.Figure:
+    fig, ax = plt.subplots(figsize=(7, 3.0))
+    ax.plot(road.x_m, road.elevation_m[0, 0] * 1e3, lw=0.8, label="left track")
+    ax.plot(road.x_m, road.elevation_m[0, 1] * 1e3, lw=0.8, label="right track")
+    kit.finish_axes(ax, "chainage x (m), bridge from 0", "elevation (mm, up +)")
+    ax.legend()
+    return fig
 
 
 def plot_response(res: VBIResponse, labels, out_dir: Path, road=None) -> list[Path]:
     """Deflection, acceleration, contact force (vs static) and road profile plots (sample 0,
     with the batch mean +- std band when the batch has more than one member)."""
     out_dir = Path(out_dir)
-    files = []
     t = res.time_s
-    for name, data, unit in (
-        ("deflection", res.disp_m * 1e3, "deflection (mm, down +)"),
-        ("acceleration", res.acc_m_s2, "acceleration (m/s2, down +)"),
-    ):
-        fig, ax = plt.subplots(figsize=(7, 3.5))
-        for j, lab in enumerate(labels):
-            ax.plot(t, data[:, :, j].mean(0), label=f"x = {lab} m")
-            if data.shape[0] > 1:
-                m, s = data[:, :, j].mean(0), data[:, :, j].std(0)
-                ax.fill_between(t, m - s, m + s, alpha=0.25)
-        ax.set_xlabel("time from entrance (s)")
-        ax.set_ylabel(unit)
-        ax.legend()
-        ax.grid(alpha=0.3)
-        fig.tight_layout()
-        files.append(out_dir / f"{name}.png")
-        fig.savefig(files[-1], dpi=110)
-        plt.close(fig)
-    fig, ax = plt.subplots(figsize=(7, 3.5))
-    for w, name in enumerate(res.wheel_names):
-        (line,) = ax.plot(t, res.contact_N[:, :, w].mean(0) / 1e3, label=name)
-        ax.axhline(res.static_load_N[:, w].mean() / 1e3, color=line.get_color(), ls="--", lw=0.8)
-    ax.set_xlabel("time from entrance (s)")
-    ax.set_ylabel("contact force (kN), static dashed")
-    ax.legend()
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    files.append(out_dir / "contact_forces.png")
-    fig.savefig(files[-1], dpi=110)
-    plt.close(fig)
+    files = [_save(_station_plot(t, res.disp_m * 1e3, labels, "deflection (mm, down +)"),
+                   out_dir / "deflection.png"),
+             _save(_station_plot(t, res.acc_m_s2, labels, "acceleration (m/s2, down +)"),
+                   out_dir / "acceleration.png"),
+             _save(_contact_plot(res), out_dir / "contact_forces.png")]
     if road is not None:
-        fig, ax = plt.subplots(figsize=(7, 3.0))
-        ax.plot(road.x_m, road.elevation_m[0, 0] * 1e3, lw=0.8, label="left track")
-        ax.plot(road.x_m, road.elevation_m[0, 1] * 1e3, lw=0.8, label="right track")
-        ax.set_xlabel("chainage x (m), bridge from 0")
-        ax.set_ylabel("elevation (mm, up +)")
-        ax.legend()
-        ax.grid(alpha=0.3)
-        fig.tight_layout()
-        files.append(out_dir / "profile.png")
-        fig.savefig(files[-1], dpi=110)
-        plt.close(fig)
+        files.append(_save(_profile_plot(road), out_dir / "profile.png"))
     return files

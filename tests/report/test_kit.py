@@ -1,0 +1,74 @@
+"""The report kit: page shell, tables, figure embedding, xlsx blocks, the backend chosen once."""
+
+import ast
+import base64
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from fe_update.report import kit
+
+ROOT = Path(__file__).resolve().parents[2]
+ENGINE = "openpyxl"
+
+
+def test_page_is_one_self_contained_file():
+    """The shell carries the CSS inline and the figure as a PNG data URI that decodes to the
+    bytes given (reference: the PNG signature and the input bytes); headings nest."""
+    fig = Figure(figsize=(2, 1))
+    fig.add_subplot().plot([0, 1], [1, 0])
+    png = kit.figure_png(fig, dpi=50)
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    text = kit.page("T <1>", [kit.Section("A & B", [kit.figure_html("f", png, "cap")],
+                                          [kit.Section("inner", ["<p>x</p>"])])])
+    assert "<title>T &lt;1&gt;</title>" in text and "<h2>A &amp; B</h2>" in text
+    assert "<h3>inner</h3>" in text and kit.CSS in text
+    src = re.search(r'src="data:image/png;base64,([^"]+)"', text).group(1)
+    assert base64.b64decode(src) == png
+    assert "<script" not in text and "<link" not in text and "http" not in text
+
+
+def test_xlsx_blocks_read_back_in_place(tmp_path):
+    """Two titled blocks on one sheet: title row, header, data, one blank row, next title
+    (reference: the frames written, read back with openpyxl at the documented rows)."""
+    a = pd.DataFrame(np.arange(6.0).reshape(3, 2) + 0.25, index=list("xyz"), columns=["c1", "c2"])
+    b = pd.DataFrame({"c1": [10.5, 11.5]}, index=["u", "v"])
+    path = kit.write_xlsx(tmp_path / "t.xlsx", {"plain": pd.DataFrame({"k": [1, 2]}),
+                                                "two": [kit.Block(a, "first", index=True),
+                                                        kit.Block(b, "second", index=True)]})
+    first = pd.read_excel(path, sheet_name="two", header=1, index_col=0, nrows=3, engine=ENGINE)
+    pd.testing.assert_frame_equal(first, a)
+    raw = pd.read_excel(path, sheet_name="two", header=None, engine=ENGINE)
+    assert raw.iloc[0, 0] == "first" and raw.iloc[len(a) + 3, 0] == "second"
+    second = pd.read_excel(path, sheet_name="two", header=len(a) + 4, index_col=0, usecols="A:B",
+                           engine=ENGINE)
+    pd.testing.assert_frame_equal(second, b)
+    assert pd.read_excel(path, sheet_name="plain", engine=ENGINE)["k"].tolist() == [1, 2]
+
+
+def _python_files(*folders):
+    for folder in folders:
+        yield from (ROOT / folder).rglob("*.py")
+
+
+def _imports_matplotlib(path: Path) -> bool:
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                 [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+        if any(n.split(".")[0] == "matplotlib" for n in names):
+            return True
+    return False
+
+
+def test_backend_chosen_once_and_plots_only_in_the_report_layer():
+    """Only fe_update/report/__init__.py calls matplotlib.use; outside fe_update/report no
+    package module imports matplotlib (reference: the source files themselves)."""
+    callers = [p.relative_to(ROOT).as_posix() for p in _python_files("fe_update", "tools")
+               if "matplotlib.use(" in p.read_text(encoding="utf-8")]
+    assert callers == ["fe_update/report/__init__.py"]
+    plotting = [p.relative_to(ROOT).as_posix() for p in _python_files("fe_update")
+                if "report" not in p.relative_to(ROOT).parts and _imports_matplotlib(p)]
+    assert plotting == []
