@@ -33,7 +33,7 @@ model3 wheel has both points on its own track. Lateral offsets are in the vehicl
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -123,21 +123,9 @@ class VehicleModel:
     def take(self, indices) -> VehicleModel:
         """The selected batch members (particle resampling, sample subsets)."""
         i = np.asarray(indices)
-        return VehicleModel(
-            self.kind,
-            self.M[i],
-            self.C[i],
-            self.K[i],
-            self.contact_dof,
-            self.contact_k_N_m[i],
-            self.contact_c_Ns_m[i],
-            self.static_load_N[i],
-            self.wheel_offset_m,
-            self.wheel_y_m,
-            self.wheel_track,
-            self.wheel_names,
-            self.dof_names,
-        )
+        return replace(self, M=self.M[i], C=self.C[i], K=self.K[i],
+                       contact_k_N_m=self.contact_k_N_m[i], contact_c_Ns_m=self.contact_c_Ns_m[i],
+                       static_load_N=self.static_load_N[i])
 
 
 def _batch(**params):
@@ -264,20 +252,11 @@ def sprung_mass(mass_kg, stiffness_N_m, damping_Ns_m=0.0, track_width_m: float =
 
 def model1(
     *,
-    front_sprung_mass_kg,
-    front_unsprung_mass_kg,
-    front_suspension_N_m,
-    front_suspension_damping_Ns_m,
-    front_tyre_N_m,
-    rear_sprung_mass_kg,
-    rear_unsprung_mass_kg,
-    rear_suspension_N_m,
-    rear_suspension_damping_Ns_m,
-    rear_tyre_N_m,
-    axle_spacing_m,
-    track_width_m=0.0,
-    front_tyre_damping_Ns_m=0.0,
-    rear_tyre_damping_Ns_m=0.0,
+    front_sprung_mass_kg, front_unsprung_mass_kg, front_suspension_N_m,
+    front_suspension_damping_Ns_m, front_tyre_N_m,
+    rear_sprung_mass_kg, rear_unsprung_mass_kg, rear_suspension_N_m,
+    rear_suspension_damping_Ns_m, rear_tyre_N_m,
+    axle_spacing_m, track_width_m=0.0, front_tyre_damping_Ns_m=0.0, rear_tyre_damping_Ns_m=0.0,
 ) -> VehicleModel:
     """Model-1: two axle units (sprung on suspension over unsprung on tyre). nv = 4.
 
@@ -285,20 +264,28 @@ def model1(
     axle_spacing_m and track_width_m are common scalars.
     """
     p = _batch(
-        front_sprung_mass_kg=front_sprung_mass_kg,
-        front_unsprung_mass_kg=front_unsprung_mass_kg,
+        front_sprung_mass_kg=front_sprung_mass_kg, front_unsprung_mass_kg=front_unsprung_mass_kg,
         front_suspension_N_m=front_suspension_N_m,
-        front_suspension_damping_Ns_m=front_suspension_damping_Ns_m,
-        front_tyre_N_m=front_tyre_N_m,
-        rear_sprung_mass_kg=rear_sprung_mass_kg,
-        rear_unsprung_mass_kg=rear_unsprung_mass_kg,
+        front_suspension_damping_Ns_m=front_suspension_damping_Ns_m, front_tyre_N_m=front_tyre_N_m,
+        rear_sprung_mass_kg=rear_sprung_mass_kg, rear_unsprung_mass_kg=rear_unsprung_mass_kg,
         rear_suspension_N_m=rear_suspension_N_m,
-        rear_suspension_damping_Ns_m=rear_suspension_damping_Ns_m,
-        rear_tyre_N_m=rear_tyre_N_m,
+        rear_suspension_damping_Ns_m=rear_suspension_damping_Ns_m, rear_tyre_N_m=rear_tyre_N_m,
         front_tyre_damping_Ns_m=front_tyre_damping_Ns_m,
         rear_tyre_damping_Ns_m=rear_tyre_damping_Ns_m,
     )
     _check_geometry(axle_spacing_m=axle_spacing_m, track_width_m=track_width_m)
+    M, C, K = _model1_matrices(p)
+    A = np.array([[0, 1.0, 0, 0], [0, 0, 0, 1.0]])
+    kc, cc = _tyres(p, ("front", "rear"))
+    return _finish(
+        "model1", M, C, K, A, kc, cc, [0.0, float(axle_spacing_m)], _planar_y(2, track_width_m),
+        _planar_track(2), ["front", "rear"],
+        ["z_sprung_front", "z_unsprung_front", "z_sprung_rear", "z_unsprung_rear"], np.ones(4),
+    )
+
+
+def _model1_matrices(p: dict):
+    """M, C, K (n_batch, 4, 4) of Model-1, DOFs (z_s_front, z_u_front, z_s_rear, z_u_rear)."""
     n_b = p["front_tyre_N_m"].size
     M = np.zeros((n_b, 4, 4))
     M[:, 0, 0] = p["front_sprung_mass_kg"]
@@ -310,24 +297,40 @@ def model1(
     C = _spring(
         n_b, 4, [(p["front_suspension_damping_Ns_m"], ef), (p["rear_suspension_damping_Ns_m"], er)]
     )
-    A = np.array([[0, 1.0, 0, 0], [0, 0, 0, 1.0]])
-    kc = np.stack([p["front_tyre_N_m"], p["rear_tyre_N_m"]], 1)
-    cc = np.stack([p["front_tyre_damping_Ns_m"], p["rear_tyre_damping_Ns_m"]], 1)
-    return _finish(
-        "model1",
-        M,
-        C,
-        K,
-        A,
-        kc,
-        cc,
-        [0.0, float(axle_spacing_m)],
-        _planar_y(2, track_width_m),
-        _planar_track(2),
-        ["front", "rear"],
-        ["z_sprung_front", "z_unsprung_front", "z_sprung_rear", "z_unsprung_rear"],
-        np.ones(4),
-    )
+    return M, C, K
+
+
+def _tyres(p: dict, wheels) -> tuple[np.ndarray, np.ndarray]:
+    """Contact stiffness and damping (n_batch, n_wheels) from ``<wheel>_tyre_N_m`` and
+    ``<wheel>_tyre_damping_Ns_m``."""
+    kc = np.stack([p[f"{w}_tyre_N_m"] for w in wheels], 1)
+    cc = np.stack([p[f"{w}_tyre_damping_Ns_m"] for w in wheels], 1)
+    return kc, cc
+
+
+def _add_suspensions(K, C, p: dict, corners, E) -> None:
+    """Add the suspension springs and dampers ``<corner>_suspension_N_m`` / ``_damping_Ns_m``
+    acting on the elongations E (n_batch, n_susp, nv) to K and C (n_batch, nv, nv)."""
+    ks = np.stack([p[f"{c}_suspension_N_m"] for c in corners], 1)
+    cs = np.stack([p[f"{c}_suspension_damping_Ns_m"] for c in corners], 1)
+    K += np.einsum("bs,bsi,bsj->bij", ks, E, E)
+    C += np.einsum("bs,bsi,bsj->bij", cs, E, E)
+
+
+def _add_body_modes(M, K, C, E, first: int, xi, body_length_m: float, nb: int, p: dict):
+    """Flexible body: nb mass-normalised free-free modes of a uniform body beam (body_mass_kg_m,
+    body_EI_Nm2, body_damping_ratio in p) as DOFs first..first+nb, attached at the body
+    positions xi (n_susp,) m from its front end: unit generalised masses, omega_k^2 and
+    2 zeta omega_k on the diagonals, mode ordinates in the suspension kinematics E."""
+    mb = p["body_mass_kg_m"]
+    # shapes for unit mass per length; mass normalisation scales them by 1/sqrt(m_b)
+    psi1, beta = free_free_modes(xi, body_length_m, nb, 1.0)
+    E[:, :, first : first + nb] = psi1.T[None] / np.sqrt(mb)[:, None, None]
+    w = beta[None] ** 2 * np.sqrt(p["body_EI_Nm2"] / mb)[:, None]  # (n_b, nb)
+    diag = first + np.arange(nb)
+    M[:, diag, diag] = 1.0
+    K[:, diag, diag] = w**2
+    C[:, diag, diag] = 2 * p["body_damping_ratio"][:, None] * w
 
 
 def _check_geometry(**values):
@@ -364,24 +367,11 @@ def free_free_modes(xi_m, length_m: float, n_modes: int, mass_kg_m: float):
 
 def model2(
     *,
-    body_length_m,
-    body_mass_kg_m,
-    body_EI_Nm2,
-    body_modes=2,
-    body_damping_ratio=0.0,
-    front_axle_from_body_front_m,
-    axle_spacing_m,
-    front_unsprung_mass_kg,
-    front_suspension_N_m,
-    front_suspension_damping_Ns_m,
-    front_tyre_N_m,
-    rear_unsprung_mass_kg,
-    rear_suspension_N_m,
-    rear_suspension_damping_Ns_m,
-    rear_tyre_N_m,
-    track_width_m=0.0,
-    front_tyre_damping_Ns_m=0.0,
-    rear_tyre_damping_Ns_m=0.0,
+    body_length_m, body_mass_kg_m, body_EI_Nm2, body_modes=2, body_damping_ratio=0.0,
+    front_axle_from_body_front_m, axle_spacing_m,
+    front_unsprung_mass_kg, front_suspension_N_m, front_suspension_damping_Ns_m, front_tyre_N_m,
+    rear_unsprung_mass_kg, rear_suspension_N_m, rear_suspension_damping_Ns_m, rear_tyre_N_m,
+    track_width_m=0.0, front_tyre_damping_Ns_m=0.0, rear_tyre_damping_Ns_m=0.0,
 ) -> VehicleModel:
     """Model-2: half car with a flexible uniform body beam. nv = 2 + body_modes + 2.
 
@@ -390,19 +380,13 @@ def model2(
     from the body's front end. Geometry keys and body_modes are common scalars.
     """
     p = _batch(
-        body_mass_kg_m=body_mass_kg_m,
-        body_EI_Nm2=body_EI_Nm2,
-        front_unsprung_mass_kg=front_unsprung_mass_kg,
-        front_suspension_N_m=front_suspension_N_m,
-        front_suspension_damping_Ns_m=front_suspension_damping_Ns_m,
-        front_tyre_N_m=front_tyre_N_m,
-        rear_unsprung_mass_kg=rear_unsprung_mass_kg,
-        rear_suspension_N_m=rear_suspension_N_m,
-        rear_suspension_damping_Ns_m=rear_suspension_damping_Ns_m,
-        rear_tyre_N_m=rear_tyre_N_m,
+        body_mass_kg_m=body_mass_kg_m, body_EI_Nm2=body_EI_Nm2,
+        front_unsprung_mass_kg=front_unsprung_mass_kg, front_suspension_N_m=front_suspension_N_m,
+        front_suspension_damping_Ns_m=front_suspension_damping_Ns_m, front_tyre_N_m=front_tyre_N_m,
+        rear_unsprung_mass_kg=rear_unsprung_mass_kg, rear_suspension_N_m=rear_suspension_N_m,
+        rear_suspension_damping_Ns_m=rear_suspension_damping_Ns_m, rear_tyre_N_m=rear_tyre_N_m,
         front_tyre_damping_Ns_m=front_tyre_damping_Ns_m,
-        rear_tyre_damping_Ns_m=rear_tyre_damping_Ns_m,
-        body_damping_ratio=body_damping_ratio,
+        rear_tyre_damping_Ns_m=rear_tyre_damping_Ns_m, body_damping_ratio=body_damping_ratio,
     )
     _check_geometry(
         body_length_m=body_length_m,
@@ -416,7 +400,27 @@ def model2(
         raise InputError(
             f"vehicle: rear axle at {xi[1]} m from the body front is beyond body_length_m = {Lb}"
         )
-    nb = int(body_modes)
+    M, C, K = _model2_matrices(p, Lb, xi, int(body_modes))
+    nv = M.shape[-1]
+    A = np.zeros((2, nv))
+    A[0, nv - 2] = A[1, nv - 1] = 1.0
+    kc, cc = _tyres(p, ("front", "rear"))
+    trans = np.zeros(nv)
+    trans[[0, nv - 2, nv - 1]] = 1.0
+    dofs = (
+        ["z_body", "pitch"]
+        + [f"body_mode_{k + 1}" for k in range(nv - 4)]
+        + ["z_unsprung_front", "z_unsprung_rear"]
+    )
+    return _finish(
+        "model2", M, C, K, A, kc, cc, [0.0, float(axle_spacing_m)], _planar_y(2, track_width_m),
+        _planar_track(2), ["front", "rear"], dofs, trans,
+    )
+
+
+def _model2_matrices(p: dict, Lb: float, xi: np.ndarray, nb: int):
+    """M, C, K (n_batch, nv, nv) of Model-2, DOFs (z_c, theta, eta_1..eta_nb, z_u_front,
+    z_u_rear): body of length Lb (m), suspensions at xi (2,) m from the body's front end."""
     n_b = p["front_tyre_N_m"].size
     nv = 2 + nb + 2
     mb = p["body_mass_kg_m"]
@@ -429,48 +433,13 @@ def model2(
     E[:, :, 0] = 1.0
     E[:, :, 1] = Lb / 2.0 - xi  # distance ahead of the centre of gravity
     if nb:
-        # shapes for unit mass per length; mass normalisation scales them by 1/sqrt(m_b)
-        psi1, beta = free_free_modes(xi, Lb, nb, 1.0)
-        E[:, :, 2 : 2 + nb] = psi1.T[None] / np.sqrt(mb)[:, None, None]
-        w = beta[None] ** 2 * np.sqrt(p["body_EI_Nm2"] / mb)[:, None]  # (n_b, nb)
-        diag = 2 + np.arange(nb)
-        K[:, diag, diag] = w**2
-        C[:, diag, diag] = 2 * p["body_damping_ratio"][:, None] * w
-    M[:, 2 + np.arange(nb), 2 + np.arange(nb)] = 1.0
+        _add_body_modes(M, K, C, E, 2, xi, Lb, nb, p)
     E[:, 0, nv - 2] = -1.0
     E[:, 1, nv - 1] = -1.0
     M[:, nv - 2, nv - 2] = p["front_unsprung_mass_kg"]
     M[:, nv - 1, nv - 1] = p["rear_unsprung_mass_kg"]
-    ks = np.stack([p["front_suspension_N_m"], p["rear_suspension_N_m"]], 1)
-    cs = np.stack([p["front_suspension_damping_Ns_m"], p["rear_suspension_damping_Ns_m"]], 1)
-    K += np.einsum("bs,bsi,bsj->bij", ks, E, E)
-    C += np.einsum("bs,bsi,bsj->bij", cs, E, E)
-    A = np.zeros((2, nv))
-    A[0, nv - 2] = A[1, nv - 1] = 1.0
-    kc = np.stack([p["front_tyre_N_m"], p["rear_tyre_N_m"]], 1)
-    cc = np.stack([p["front_tyre_damping_Ns_m"], p["rear_tyre_damping_Ns_m"]], 1)
-    trans = np.zeros(nv)
-    trans[[0, nv - 2, nv - 1]] = 1.0
-    dofs = (
-        ["z_body", "pitch"]
-        + [f"body_mode_{k + 1}" for k in range(nb)]
-        + ["z_unsprung_front", "z_unsprung_rear"]
-    )
-    return _finish(
-        "model2",
-        M,
-        C,
-        K,
-        A,
-        kc,
-        cc,
-        [0.0, float(axle_spacing_m)],
-        _planar_y(2, track_width_m),
-        _planar_track(2),
-        ["front", "rear"],
-        dofs,
-        trans,
-    )
+    _add_suspensions(K, C, p, ("front", "rear"), E)
+    return M, C, K
 
 
 MODEL3_CORNERS = ("front_left", "front_right", "rear_left", "rear_right")
@@ -478,18 +447,10 @@ MODEL3_CORNERS = ("front_left", "front_right", "rear_left", "rear_right")
 
 def model3(
     *,
-    sprung_mass_kg,
-    pitch_inertia_kg_m2,
-    roll_inertia_kg_m2,
-    front_axle_to_cg_m,
-    axle_spacing_m,
-    track_width_m,
-    body_modes=0,
-    body_length_m=None,
-    body_mass_kg_m=None,
-    body_EI_Nm2=None,
-    body_damping_ratio=0.0,
-    front_axle_from_body_front_m=None,
+    sprung_mass_kg, pitch_inertia_kg_m2, roll_inertia_kg_m2,
+    front_axle_to_cg_m, axle_spacing_m, track_width_m,
+    body_modes=0, body_length_m=None, body_mass_kg_m=None, body_EI_Nm2=None,
+    body_damping_ratio=0.0, front_axle_from_body_front_m=None,
     **corner_params,
 ) -> VehicleModel:
     """Model-3: full car with roll. nv = 3 + 4 (+ body_modes).
@@ -508,6 +469,45 @@ def model3(
     front_axle_to_cg_m ahead of the centre of gravity, the rear axle axle_spacing_m behind the
     front; wheels at +-track_width_m/2 (left +).
     """
+    cp = _model3_corner_params(corner_params)
+    nb = int(body_modes)
+    if nb > 0:
+        if None in (body_length_m, body_mass_kg_m, body_EI_Nm2, front_axle_from_body_front_m):
+            raise InputError("vehicle.body_modes > 0 needs body_length_m, body_mass_kg_m, "
+                             "body_EI_Nm2 and front_axle_from_body_front_m")
+        cp.update(body_mass_kg_m=body_mass_kg_m, body_EI_Nm2=body_EI_Nm2,
+                  body_damping_ratio=body_damping_ratio)
+    p = _batch(sprung_mass_kg=sprung_mass_kg, pitch_inertia_kg_m2=pitch_inertia_kg_m2,
+               roll_inertia_kg_m2=roll_inertia_kg_m2, **cp)
+    _check_geometry(front_axle_to_cg_m=front_axle_to_cg_m, axle_spacing_m=axle_spacing_m,
+                    track_width_m=track_width_m)
+    ys = {"left": 0.5 * float(track_width_m), "right": -0.5 * float(track_width_m)}
+    M, C, K, E = _model3_rigid(p, float(front_axle_to_cg_m), float(axle_spacing_m), ys, nb)
+    if nb:
+        _check_geometry(body_length_m=body_length_m,
+                        front_axle_from_body_front_m=front_axle_from_body_front_m)
+        xf = float(front_axle_from_body_front_m)
+        xi = np.array([xf, xf, xf + float(axle_spacing_m), xf + float(axle_spacing_m)])
+        if xi[-1] > float(body_length_m):
+            raise InputError(f"vehicle: rear axle at {xi[-1]} m from the body front is beyond "
+                             f"body_length_m = {body_length_m}")
+        _add_body_modes(M, K, C, E, 7, xi, float(body_length_m), nb, p)
+    _add_suspensions(K, C, p, MODEL3_CORNERS, E)
+    A = np.zeros((4, 7 + nb))
+    A[np.arange(4), 3 + np.arange(4)] = 1.0
+    kc, cc = _tyres(p, MODEL3_CORNERS)
+    off = [0.0, 0.0, float(axle_spacing_m), float(axle_spacing_m)]
+    wy = [[ys[c.split("_")[1]]] * 2 for c in MODEL3_CORNERS]
+    wt = [[0, 0], [1, 1], [0, 0], [1, 1]]
+    trans = np.concatenate([[1.0, 0, 0, 1, 1, 1, 1], np.zeros(nb)])
+    dofs = (["z_body", "pitch", "roll"] + [f"z_unsprung_{c}" for c in MODEL3_CORNERS]
+            + [f"body_mode_{k + 1}" for k in range(nb)])
+    return _finish("model3", M, C, K, A, kc, cc, off, wy, wt, MODEL3_CORNERS, dofs, trans)
+
+
+def _model3_corner_params(corner_params: dict) -> dict:
+    """The four corners' parameters, checked (unknown or missing keys are one-line errors),
+    tyre damping defaulting to 0."""
     names = [
         "unsprung_mass_kg",
         "suspension_N_m",
@@ -525,26 +525,14 @@ def model3(
     missing = sorted(k for k in allowed - set(corner_params) if "tyre_damping" not in k)
     if missing:
         raise InputError(f"vehicle.{missing[0]}: missing model3 key")
-    cp = {k: corner_params.get(k, 0.0) for k in sorted(allowed)}
-    if int(body_modes) > 0:
-        if None in (body_length_m, body_mass_kg_m, body_EI_Nm2, front_axle_from_body_front_m):
-            raise InputError("vehicle.body_modes > 0 needs body_length_m, body_mass_kg_m, "
-                             "body_EI_Nm2 and front_axle_from_body_front_m")
-        cp.update(body_mass_kg_m=body_mass_kg_m, body_EI_Nm2=body_EI_Nm2,
-                  body_damping_ratio=body_damping_ratio)
-    p = _batch(
-        sprung_mass_kg=sprung_mass_kg,
-        pitch_inertia_kg_m2=pitch_inertia_kg_m2,
-        roll_inertia_kg_m2=roll_inertia_kg_m2,
-        **cp,
-    )
-    _check_geometry(
-        front_axle_to_cg_m=front_axle_to_cg_m,
-        axle_spacing_m=axle_spacing_m,
-        track_width_m=track_width_m,
-    )
+    return {k: corner_params.get(k, 0.0) for k in sorted(allowed)}
+
+
+def _model3_rigid(p: dict, front_axle_to_cg_m: float, axle_spacing_m: float, ys: dict,
+                  nb: int):
+    """Rigid-body and unsprung masses of Model-3 in M, zero C and K (n_batch, nv, nv) and the
+    suspension elongation kinematics E (n_batch, 4, nv), nv = 7 + nb."""
     n_b = p["sprung_mass_kg"].size
-    nb = int(body_modes)
     nv = 7 + nb
     M = np.zeros((n_b, nv, nv))
     M[:, 0, 0], M[:, 1, 1], M[:, 2, 2] = (
@@ -552,48 +540,14 @@ def model3(
         p["pitch_inertia_kg_m2"],
         p["roll_inertia_kg_m2"],
     )
-    a1 = float(front_axle_to_cg_m)
-    xs = {"front": a1, "rear": a1 - float(axle_spacing_m)}
-    ys = {"left": 0.5 * float(track_width_m), "right": -0.5 * float(track_width_m)}
+    xs = {"front": front_axle_to_cg_m, "rear": front_axle_to_cg_m - axle_spacing_m}
     E = np.zeros((n_b, 4, nv))  # suspension elongation kinematics per corner
     for j, c in enumerate(MODEL3_CORNERS):
         axle, side = c.split("_")
         M[:, 3 + j, 3 + j] = p[f"{c}_unsprung_mass_kg"]
         E[:, j, :3] = [1.0, xs[axle], ys[side]]
         E[:, j, 3 + j] = -1.0
-    K = np.zeros((n_b, nv, nv))
-    C = np.zeros((n_b, nv, nv))
-    if nb:
-        _check_geometry(body_length_m=body_length_m,
-                        front_axle_from_body_front_m=front_axle_from_body_front_m)
-        xf = float(front_axle_from_body_front_m)
-        xi = np.array([xf, xf, xf + float(axle_spacing_m), xf + float(axle_spacing_m)])
-        if xi[-1] > float(body_length_m):
-            raise InputError(f"vehicle: rear axle at {xi[-1]} m from the body front is beyond "
-                             f"body_length_m = {body_length_m}")
-        mb = p["body_mass_kg_m"]
-        psi1, beta = free_free_modes(xi, float(body_length_m), nb, 1.0)
-        E[:, :, 7:] = psi1.T[None] / np.sqrt(mb)[:, None, None]
-        w = beta[None] ** 2 * np.sqrt(p["body_EI_Nm2"] / mb)[:, None]
-        diag = 7 + np.arange(nb)
-        M[:, diag, diag] = 1.0
-        K[:, diag, diag] = w**2
-        C[:, diag, diag] = 2 * p["body_damping_ratio"][:, None] * w
-    ks = np.stack([p[f"{c}_suspension_N_m"] for c in MODEL3_CORNERS], 1)
-    cs = np.stack([p[f"{c}_suspension_damping_Ns_m"] for c in MODEL3_CORNERS], 1)
-    K += np.einsum("bs,bsi,bsj->bij", ks, E, E)
-    C += np.einsum("bs,bsi,bsj->bij", cs, E, E)
-    A = np.zeros((4, nv))
-    A[np.arange(4), 3 + np.arange(4)] = 1.0
-    kc = np.stack([p[f"{c}_tyre_N_m"] for c in MODEL3_CORNERS], 1)
-    cc = np.stack([p[f"{c}_tyre_damping_Ns_m"] for c in MODEL3_CORNERS], 1)
-    off = [0.0, 0.0, float(axle_spacing_m), float(axle_spacing_m)]
-    wy = [[ys[c.split("_")[1]]] * 2 for c in MODEL3_CORNERS]
-    wt = [[0, 0], [1, 1], [0, 0], [1, 1]]
-    trans = np.concatenate([[1.0, 0, 0, 1, 1, 1, 1], np.zeros(nb)])
-    dofs = (["z_body", "pitch", "roll"] + [f"z_unsprung_{c}" for c in MODEL3_CORNERS]
-            + [f"body_mode_{k + 1}" for k in range(nb)])
-    return _finish("model3", M, C, K, A, kc, cc, off, wy, wt, MODEL3_CORNERS, dofs, trans)
+    return M, np.zeros((n_b, nv, nv)), np.zeros((n_b, nv, nv)), E
 
 
 def rigid_deck_frequencies_hz(vehicle: VehicleModel) -> np.ndarray:
