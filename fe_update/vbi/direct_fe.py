@@ -4,7 +4,7 @@ The whole reduced beam-shell model (``BridgeFE.K``, ``BridgeFE.M``, sparse) is i
 Newmark average acceleration together with the vehicle DOFs. Wheel loads enter through the deck
 interpolation ``N = bridge.vertical_interpolation(points)`` (``F = N^T f``, ``w = N u``, z up in
 the FE, converted to the down + convention of the VBI solver). Coupling is the same as in
-:mod:`fe_update.vbi.solver`: ``K_eff(t) = diag(K_b + a1 C_b + a0 M_b, V) + B^T G B`` with
+:mod:`fe_update.vbi.system`: ``K_eff(t) = diag(K_b + a1 C_b + a0 M_b, V) + B^T G B`` with
 ``B = [-N_w(t) (down +), a_w]``; the bridge block is factorised ONCE by sparse LU and the
 time-varying wheel coupling is handled by the Woodbury identity (one LU solve for the load and
 one per wheel per step). For a moving force (no vehicle DOF) only one solve per step is needed.
@@ -23,8 +23,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
 from fe_update.errors import InputError
+from fe_update.vbi.passage import road_under_wheels, wheel_positions
 from fe_update.vbi.profile import RoadProfile
-from fe_update.vbi.solver import BETA, GAMMA
+from fe_update.vbi.system import NewmarkConstants
 from fe_update.vbi.vehicles import VehicleModel
 
 
@@ -63,6 +64,83 @@ def _interp_rows(bridge_fe, xy):
     )
 
 
+def _bridge_operators(bridge_fe, c: NewmarkConstants, rayleigh):
+    """K, M (CSC), C (CSC or None) and the sparse LU of K + a1 C + a0 M of the full FE model."""
+    K, M = bridge_fe.K.tocsc(), bridge_fe.M.tocsc()
+    C = None
+    if rayleigh is not None:
+        al, be = rayleigh_coefficients(*rayleigh)
+        C = (al * M + be * K).tocsc()
+    Keff = K + c.a0 * M + (c.a1 * C if C is not None else 0 * M)
+    return K, M, C, sla.splu(Keff.tocsc())
+
+
+def _wheel_rows(bridge_fe, wx: np.ndarray, wy: np.ndarray) -> sp.csr_matrix:
+    """Sparse (n_steps n_wheels, n_dof) downward interpolation of every wheel at every step,
+    rows (step, wheel): the mean of its two contact points wx (n_steps, n_wheels), wy
+    (n_wheels, 2) (lateral deck coordinates)."""
+    ns, nw = wx.shape
+    pts = np.stack(
+        [np.repeat(wx[:, :, None], 2, axis=2), np.broadcast_to(wy, (ns, nw, 2))], axis=-1
+    ).reshape(-1, 2)
+    Nall = _interp_rows(bridge_fe, pts).tocsr()
+    avg = sp.csr_matrix(
+        (np.full(ns * nw * 2, 0.5), (np.repeat(np.arange(ns * nw), 2), np.arange(ns * nw * 2)))
+    )
+    return (avg @ Nall).tocsr()
+
+
+class _DirectSystem:
+    """The full FE bridge + one vehicle on the wheel rows Nw: loads, the Woodbury solve of
+    K_eff(t) (one LU solve for the load, one per wheel), the static start (module docstring)."""
+
+    def __init__(self, bridge_fe, vehicle: VehicleModel, lu, K, Nw, r, c: NewmarkConstants):
+        self.vehicle, self.lu, self.K, self.Nw, self.r = vehicle, lu, K, Nw, r
+        self.nw, self.nv, self.n = vehicle.n_wheels, vehicle.n_dof, bridge_fe.n_dof
+        self.P, self.A = vehicle.static_load_N[0], vehicle.contact_dof
+        self.kc = vehicle.contact_k_N_m[0]
+        if self.nv:
+            self.Vinv = np.linalg.inv(vehicle.K[0] + c.a1 * vehicle.C[0] + c.a0 * vehicle.M[0])
+            self.VA = self.Vinv @ self.A.T
+            self.AVA = self.A @ self.VA
+            self.Ginv = 1.0 / self.kc
+
+    def rows(self, k):
+        return self.Nw[k * self.nw : (k + 1) * self.nw]
+
+    def solve(self, k, fb, fv):
+        yb = self.lu.solve(fb)
+        if not self.nv:
+            return yb, fv
+        Nk = self.rows(k)
+        yv = self.Vinv @ fv
+        s = self.A @ yv - Nk @ yb
+        Zb = self.lu.solve(Nk.T.toarray())
+        cap = self.AVA + Nk @ Zb + np.diag(self.Ginv)
+        z = np.linalg.solve(cap, s)
+        return yb + Zb @ z, yv - self.VA @ z
+
+    def force(self, k):
+        Nk = self.rows(k)
+        if not self.nv:
+            return Nk.T @ self.P, np.zeros(0)
+        return Nk.T @ (self.P + self.kc * self.r[k]), -self.A.T @ (self.kc * self.r[k])
+
+    def static_start(self):
+        """(u, v) at time_s[0]: the wheels are off the bridge or at its end (N = 0)."""
+        fb, fv = self.force(0)
+        u = sla.spsolve(self.K, fb) if np.any(fb) else np.zeros(self.n)
+        if not self.nv:
+            return u, np.zeros(0)
+        Kt = self.vehicle.K[0] + self.A.T @ np.diag(self.kc) @ self.A
+        return u, np.linalg.solve(Kt, fv + self.A.T @ (self.kc * (self.rows(0) @ u)))
+
+    def contact(self, k, u, v):
+        if not self.nv:
+            return self.P
+        return self.P + self.kc * (self.A @ v - self.rows(k) @ u + self.r[k])
+
+
 def direct_simulate(
     bridge_fe,
     vehicle: VehicleModel,
@@ -78,102 +156,39 @@ def direct_simulate(
     static equilibrium at time_s[0]). vehicle and road must have one batch member."""
     if vehicle.n_batch != 1 or road.n_batch != 1:
         raise InputError("direct FE integration runs one vehicle and one road (n_batch = 1)")
-    dt = float(time_s[1] - time_s[0])
-    a0, a1 = 1 / (BETA * dt**2), GAMMA / (BETA * dt)
-    a2, a3, a4 = 1 / (BETA * dt), 1 / (2 * BETA) - 1, GAMMA / BETA - 1
-    K, M = bridge_fe.K.tocsc(), bridge_fe.M.tocsc()
-    C = None
-    if rayleigh is not None:
-        al, be = rayleigh_coefficients(*rayleigh)
-        C = (al * M + be * K).tocsc()
-    Keff = K + a0 * M + (a1 * C if C is not None else 0 * M)
-    lu = sla.splu(Keff.tocsc())
+    if np.any(vehicle.contact_c_Ns_m):
+        raise InputError("direct FE reference supports tyre damping 0 only")
+    c = NewmarkConstants.of(float(time_s[1] - time_s[0]))
+    K, M, C, lu = _bridge_operators(bridge_fe, c, rayleigh)
     L = float(sum(bridge_fe.model.geometry.spans_m))
-    entry = 0.0 if direction == 1 else L
-    x_front = entry + direction * speed_m_s * time_s
-    wx = x_front[:, None] - direction * vehicle.wheel_offset_m[None]
-    ns, nw = wx.shape
-    wy = lane_y_m + direction * vehicle.wheel_y_m  # (nw, 2)
-    pts = np.stack(
-        [np.repeat(wx[:, :, None], 2, axis=2), np.broadcast_to(wy, (ns, nw, 2))], axis=-1
-    ).reshape(-1, 2)
-    Nall = _interp_rows(bridge_fe, pts).tocsr()
-    # average of the two contact points of each wheel: rows (step, wheel)
-    avg = sp.csr_matrix(
-        (np.full(ns * nw * 2, 0.5), (np.repeat(np.arange(ns * nw), 2), np.arange(ns * nw * 2)))
-    )
-    Nw = (avg @ Nall).tocsr()
-    track = vehicle.wheel_track if direction == 1 else 1 - vehicle.wheel_track
-    r = np.zeros((ns, nw))
-    for p in range(2):
-        for t in (0, 1):
-            sel = track[:, p] == t
-            if np.any(sel):
-                r[:, sel] += 0.5 * road.elevation(t, wx[:, sel])[0]
+    wx = wheel_positions(time_s, vehicle.wheel_offset_m, L, speed_m_s, direction)
+    Nw = _wheel_rows(bridge_fe, wx, lane_y_m + direction * vehicle.wheel_y_m)
+    r = road_under_wheels(road, wx, vehicle.wheel_track, direction)[0]
     st = np.asarray(stations_xy, float)
     st = np.column_stack([st, np.zeros_like(st)]) if st.ndim == 1 else st
-    Ns = _interp_rows(bridge_fe, st)
-    P = vehicle.static_load_N[0]
-    nv = vehicle.n_dof
-    A = vehicle.contact_dof
-    kc, cc = vehicle.contact_k_N_m[0], vehicle.contact_c_Ns_m[0]
-    if np.any(cc):
-        raise InputError("direct FE reference supports tyre damping 0 only")
-    Mv, Cv, Kv = vehicle.M[0], vehicle.C[0], vehicle.K[0]
-    if nv:
-        Vinv = np.linalg.inv(Kv + a1 * Cv + a0 * Mv)
-        VA = Vinv @ A.T
-        AVA = A @ VA
-        Ginv = 1.0 / kc
+    system = _DirectSystem(bridge_fe, vehicle, lu, K, Nw, r, c)
+    disp, acc, contact = _integrate(system, M, C, _interp_rows(bridge_fe, st), c, wx.shape[0])
+    return DirectResponse(time_s, disp, acc, contact)
 
-    def rows(k):
-        return Nw[k * nw : (k + 1) * nw]
 
-    def solve(k, fb, fv):
-        yb = lu.solve(fb)
-        if not nv:
-            return yb, fv
-        Nk = rows(k)
-        yv = Vinv @ fv
-        s = A @ yv - Nk @ yb
-        Zb = lu.solve(Nk.T.toarray())
-        cap = AVA + Nk @ Zb + np.diag(Ginv)
-        z = np.linalg.solve(cap, s)
-        return yb + Zb @ z, yv - VA @ z
-
-    def force(k):
-        Nk = rows(k)
-        if not nv:
-            return Nk.T @ P, np.zeros(0)
-        return Nk.T @ (P + kc * r[k]), -A.T @ (kc * r[k])
-
-    # static equilibrium at time_s[0]: the wheels are off the bridge or at its end (N = 0)
-    fb, fv = force(0)
-    n = bridge_fe.n_dof
-    u = sla.spsolve(K.tocsc(), fb) if np.any(fb) else np.zeros(n)
-    if nv:
-        Kt = Kv + A.T @ np.diag(kc) @ A
-        v = np.linalg.solve(Kt, fv + A.T @ (kc * (rows(0) @ u)))
-    else:
-        v = np.zeros(0)
-    du, ddu, dv, ddv = np.zeros(n), np.zeros(n), np.zeros(nv), np.zeros(nv)
-    disp = np.empty((ns, st.shape[0]))
-    acc = np.empty((ns, st.shape[0]))
-    contact = np.empty((ns, nw))
-
-    def record(k):
-        disp[k], acc[k] = Ns @ u, Ns @ ddu
-        contact[k] = P if not nv else P + kc * (A @ v - rows(k) @ u + r[k])
-
-    record(0)
+def _integrate(s: _DirectSystem, M, C, Ns, c: NewmarkConstants, ns: int):
+    """Newmark loop of the direct system: station displacements and accelerations (n_steps,
+    n_stations) and contact forces (n_steps, n_wheels)."""
+    a0, a1, a2, a3, a4, dt = c.a0, c.a1, c.a2, c.a3, c.a4, c.dt
+    Mv, Cv, nv = s.vehicle.M[0], s.vehicle.C[0], s.nv
+    u, v = s.static_start()
+    du, ddu, dv, ddv = np.zeros(s.n), np.zeros(s.n), np.zeros(nv), np.zeros(nv)
+    disp, acc = np.empty((ns, Ns.shape[0])), np.empty((ns, Ns.shape[0]))
+    contact = np.empty((ns, s.nw))
+    disp[0], acc[0], contact[0] = Ns @ u, Ns @ ddu, s.contact(0, u, v)
     for k in range(1, ns):
-        fb, fv = force(k)
+        fb, fv = s.force(k)
         fb = fb + M @ (a0 * u + a2 * du + a3 * ddu)
         if C is not None:
             fb = fb + C @ (a1 * u + a4 * du)
         if nv:
             fv = fv + Mv @ (a0 * v + a2 * dv + a3 * ddv) + Cv @ (a1 * v + a4 * dv)
-        u_new, v_new = solve(k, fb, fv)
+        u_new, v_new = s.solve(k, fb, fv)
         ddu_new = a0 * (u_new - u) - a2 * du - a3 * ddu
         du = du + dt * (0.5 * ddu + 0.5 * ddu_new)
         u, ddu = u_new, ddu_new
@@ -181,5 +196,5 @@ def direct_simulate(
             ddv_new = a0 * (v_new - v) - a2 * dv - a3 * ddv
             dv = dv + dt * (0.5 * ddv + 0.5 * ddv_new)
             v, ddv = v_new, ddv_new
-        record(k)
-    return DirectResponse(time_s, disp, acc, contact)
+        disp[k], acc[k], contact[k] = Ns @ u, Ns @ ddu, s.contact(k, u, v)
+    return disp, acc, contact
