@@ -12,9 +12,10 @@ negated on construction. Outside the deck (``x < 0`` or ``x > length_m``) every 
 Constructors:
 - :func:`beam_bridge` — analytical Euler-Bernoulli beam. One span: simply supported sine modes
   with the exact ``omega_k = (k pi / L)^2 sqrt(EI/m)``. Several spans (continuous over rigid
-  inner supports): modes of a fine 1-D Euler-Bernoulli FE model (cubic Hermite elements,
-  consistent mass, 40 elements per span by default), shapes and curvatures evaluated with the
-  Hermite interpolation of the nodal values and rotations. Optional torsion modes (fork supports,
+  inner supports): modes of a fine 1-D Euler-Bernoulli FE model (40 elements per span by
+  default) made of the FE core's frame element (its bending part: cubic Hermite, consistent
+  mass) and assembled by the FE core's sparse assembly; shapes and curvatures evaluated with
+  the Hermite interpolation of the nodal values and rotations. Optional torsion modes (fork supports,
   uniform GJ and polar mass): ``theta_k = sin(k pi x / L) / sqrt(I_p L / 2)``,
   ``omega_k = (k pi / L) sqrt(GJ / I_p)``; the vertical ordinate at lateral offset ``y`` is
   ``+y theta_k`` (positive y goes down for positive theta).
@@ -29,7 +30,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from fe_update.conventions import DOFS_PER_NODE, RY, UZ
 from fe_update.errors import InputError, ModelError
+from fe_update.fe.assembly import assemble
+from fe_update.fe.elements.frame import frame_matrices
 
 
 @dataclass(frozen=True)
@@ -102,25 +106,6 @@ def ss_beam_frequencies_hz(span_m: float, EI_Nm2: float, mass_kg_m: float, n_mod
     return (k * np.pi / span_m) ** 2 * np.sqrt(EI_Nm2 / mass_kg_m) / (2.0 * np.pi)
 
 
-def hermite_beam_matrices(le: np.ndarray, EI: np.ndarray, m: np.ndarray):
-    """Element stacks of the cubic Hermite Euler-Bernoulli beam (Przemieniecki 1968).
-
-    le, EI, m : (n_elem,) length (m), bending stiffness (N m^2), mass per length (kg/m).
-    Returns Ke, Me : (n_elem, 4, 4) for DOFs (w1, w1', w2, w2').
-    """
-    L = le[:, None, None]
-    k_ref = np.array([[12, 6, -12, 6], [6, 4, -6, 2], [-12, -6, 12, -6], [6, 2, -6, 4]], float)
-    # powers of L in the stiffness: w-w L^-3, w-theta L^-2, theta-theta L^-1
-    powk = np.array([[-3, -2, -3, -2], [-2, -1, -2, -1], [-3, -2, -3, -2], [-2, -1, -2, -1]])
-    Ke = EI[:, None, None] * k_ref * L**powk
-    m_ref = np.array(
-        [[156, 22, 54, -13], [22, 4, 13, -3], [54, 13, 156, -22], [-13, -3, -22, 4]], float
-    )
-    powm = np.array([[1, 2, 1, 2], [2, 3, 2, 3], [1, 2, 1, 2], [2, 3, 2, 3]])
-    Me = (m[:, None, None] / 420.0) * m_ref * L**powm
-    return Ke, Me
-
-
 def _hermite_values(xi: np.ndarray, le: np.ndarray):
     """Hermite shape functions and their second x-derivatives at local xi in [0, 1].
 
@@ -142,10 +127,42 @@ def _hermite_values(xi: np.ndarray, le: np.ndarray):
     return N, N2
 
 
+#: the (uz, ry) DOFs of both nodes of a 12-DOF frame element: bending in the x-z plane
+_BENDING_XZ = np.array([UZ, RY, DOFS_PER_NODE + UZ, DOFS_PER_NODE + RY])
+
+
+def beam_line_matrices(node_x: np.ndarray, EI_Nm2: float, mass_kg_m: float):
+    """Sparse bending stiffness and consistent mass of a straight beam along x, by the FE
+    core's frame element (:func:`fe_update.fe.elements.frame.frame_matrices`, Przemieniecki
+    1968, bending part in the x-z plane) and its assembly (:func:`fe_update.fe.assembly.
+    assemble`). DOFs node by node (w, theta_y) with theta_y = -dw/dx (the frame convention).
+
+    node_x (n_nodes,) m; EI_Nm2 (N m^2); mass_kg_m (kg/m). Returns K, M (2 n_nodes, 2 n_nodes)
+    scipy CSR.
+    """
+    xyz = np.column_stack([node_x, np.zeros_like(node_x), np.zeros_like(node_x)])
+    # vref = z: local axes = global axes, so the element stacks need no rotation; only E Iy
+    # and rho A enter the (uz, ry) block (the other section constants are placeholders)
+    Ke, Me = frame_matrices(xyz[:-1], xyz[1:], (0.0, 0.0, 1.0), EI_Nm2, 1.0, 1.0, 1.0, 1.0,
+                            1.0, mass_kg_m)
+    sub = np.ix_(range(Ke.shape[0]), _BENDING_XZ, _BENDING_XZ)
+    dofs = 2 * np.arange(node_x.size - 1)[:, None] + np.arange(4)[None, :]
+    n_dof = 2 * node_x.size
+    return assemble([(Ke[sub], dofs)], n_dof), assemble([(Me[sub], dofs)], n_dof)
+
+
 def continuous_beam_modes(
     spans_m, EI_Nm2: float, mass_kg_m: float, n_modes: int, elements_per_span: int = 40
 ):
-    """Bending modes of a continuous beam on rigid point supports by 1-D Hermite FE.
+    """Bending modes of a continuous beam on rigid point supports by 1-D Hermite FE
+    (:func:`beam_line_matrices`; the few hundred free DOFs are solved by dense ``eigh``).
+
+    Measured against the former hand-written Hermite beam (dense ``np.add.at`` assembly) on
+    2-4 spans, 20 modes: frequencies within 3.3e-9 relative, nodal shapes within 7.8e-10 of
+    their largest value; both are round-off of the same discrete problem (the low eigenvalues
+    of a finely divided beam carry ~1e-9 because the element strain energies cancel). The
+    former sign rule chose between the two equal maxima of symmetric modes by round-off; see
+    :func:`_sign_of_largest`.
 
     Returns (frequencies_hz (n_modes,), node_x (n_nodes,), nodal (n_modes, n_nodes, 2) with
     (w, w') per node, mass-normalised: phi^T M phi = 1).
@@ -158,17 +175,8 @@ def continuous_beam_modes(
             for i in range(spans.size)
         ]
     )
-    n_el = node_x.size - 1
-    le = np.diff(node_x)
-    Ke, Me = hermite_beam_matrices(le, np.full(n_el, EI_Nm2), np.full(n_el, mass_kg_m))
+    K, M = beam_line_matrices(node_x, EI_Nm2, mass_kg_m)
     ndof = 2 * node_x.size
-    dofs = 2 * np.arange(n_el)[:, None] + np.arange(4)[None, :]
-    K = np.zeros((ndof, ndof))
-    M = np.zeros((ndof, ndof))
-    rows = np.broadcast_to(dofs[:, :, None], Ke.shape)
-    cols = np.broadcast_to(dofs[:, None, :], Ke.shape)
-    np.add.at(K, (rows, cols), Ke)
-    np.add.at(M, (rows, cols), Me)
     support_nodes = np.concatenate([[0], np.arange(1, spans.size + 1) * elements_per_span])
     free = np.setdiff1d(np.arange(ndof), 2 * support_nodes)
     n_free = free.size
@@ -178,15 +186,22 @@ def continuous_beam_modes(
             f"expected at most {n_free // 2}"
         )
     lam, vec = scipy.linalg.eigh(
-        K[np.ix_(free, free)], M[np.ix_(free, free)], subset_by_index=[0, n_modes - 1]
+        K[free][:, free].toarray(), M[free][:, free].toarray(), subset_by_index=[0, n_modes - 1]
     )
     full = np.zeros((n_modes, ndof))
     full[:, free] = vec.T
-    # sign: make the largest ordinate positive (downward) for reproducibility
-    w = full[:, 0::2]
-    sign = np.sign(w[np.arange(n_modes), np.argmax(np.abs(w), axis=1)])
-    full *= sign[:, None]
+    full[:, 1::2] *= -1.0  # theta_y = -w' -> (w, w')
+    full *= _sign_of_largest(full[:, 0::2])[:, None]
     return np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi), node_x, full.reshape(n_modes, -1, 2)
+
+
+def _sign_of_largest(w: np.ndarray) -> np.ndarray:
+    """(n_modes,) signs making each mode's largest ordinate positive (downward), for
+    reproducible shapes. The largest is the first node within 1e-6 of the maximum: symmetric
+    and antisymmetric modes have two equal maxima, which round-off must not choose between."""
+    a = np.abs(w)
+    first = np.argmax(a >= (1.0 - 1e-6) * a.max(axis=1, keepdims=True), axis=1)
+    return np.sign(w[np.arange(w.shape[0]), first])
 
 
 def _hermite_evaluators(node_x, nodal, EI_Nm2):
@@ -214,6 +229,44 @@ def _hermite_evaluators(node_x, nodal, EI_Nm2):
     return shape, moment
 
 
+def _single_span_bending(L: float, EI_Nm2: float, mass_kg_m: float, n_modes: int):
+    """Exact simply supported sine modes: frequencies, shape and moment evaluators."""
+    k = np.arange(1, n_modes + 1)
+    freqs = ss_beam_frequencies_hz(L, EI_Nm2, mass_kg_m, n_modes)
+    amp = 1.0 / np.sqrt(mass_kg_m * L / 2.0)
+
+    def bend_shape(x, y):
+        return amp * np.sin(np.outer(x, k) * np.pi / L)
+
+    def bend_moment(x):
+        return EI_Nm2 * (k * np.pi / L) ** 2 * amp * np.sin(np.outer(x, k) * np.pi / L)
+
+    return freqs, bend_shape, bend_moment
+
+
+def _add_torsion(freqs, bend_shape, bend_moment, length: float, GJ_Nm2, polar_mass_kg_m,
+                 n_torsion_modes: int):
+    """Append fork-supported uniform torsion modes (see module docstring) after the bending
+    modes: (frequencies, shape, moment, torsion descriptions)."""
+    if not GJ_Nm2 or not polar_mass_kg_m or GJ_Nm2 <= 0 or polar_mass_kg_m <= 0:
+        raise InputError(
+            f"torsion modes need GJ_Nm2 > 0 and polar_mass_kg_m > 0; got "
+            f"GJ_Nm2={GJ_Nm2}, polar_mass_kg_m={polar_mass_kg_m}"
+        )
+    kt = np.arange(1, n_torsion_modes + 1)
+    ft = (kt * np.pi / length) * np.sqrt(GJ_Nm2 / polar_mass_kg_m) / (2 * np.pi)
+    tamp = 1.0 / np.sqrt(polar_mass_kg_m * length / 2.0)
+
+    def shape(x, y):
+        tors = y[:, None] * tamp * np.sin(np.outer(x, kt) * np.pi / length)
+        return np.concatenate([bend_shape(x, y), tors], axis=1)
+
+    def moment(x):
+        return np.concatenate([bend_moment(x), np.zeros((x.size, kt.size))], axis=1)
+
+    return np.concatenate([freqs, ft]), shape, moment, [f"torsion {i}" for i in kt]
+
+
 def beam_bridge(
     span_m=None,
     EI_Nm2: float | None = None,
@@ -234,10 +287,7 @@ def beam_bridge(
     n_modes bending modes, damping_ratio for all modes. Torsion (optional): GJ_Nm2 (N m^2),
     polar_mass_kg_m (kg m^2/m), n_torsion_modes; torsion modes come after the bending modes.
     """
-    if spans_m is None:
-        spans = [float(span_m)]
-    else:
-        spans = [float(s) for s in spans_m]
+    spans = [float(span_m)] if spans_m is None else [float(s) for s in spans_m]
     length = float(sum(spans))
     if EI_Nm2 is None or EI_Nm2 <= 0 or mass_kg_m is None or mass_kg_m <= 0:
         raise InputError(
@@ -245,50 +295,20 @@ def beam_bridge(
             f"mass_kg_m={mass_kg_m}"
         )
     if len(spans) == 1:
-        L = spans[0]
-        k = np.arange(1, n_modes + 1)
-        freqs = ss_beam_frequencies_hz(L, EI_Nm2, mass_kg_m, n_modes)
-        amp = 1.0 / np.sqrt(mass_kg_m * L / 2.0)
-
-        def bend_shape(x, y):
-            return amp * np.sin(np.outer(x, k) * np.pi / L)
-
-        def bend_moment(x):
-            return EI_Nm2 * (k * np.pi / L) ** 2 * amp * np.sin(np.outer(x, k) * np.pi / L)
-
-        desc = [f"vertical bending {i}" for i in k]
+        freqs, shape, moment = _single_span_bending(spans[0], EI_Nm2, mass_kg_m, n_modes)
     else:
         freqs, node_x, nodal = continuous_beam_modes(
             spans, EI_Nm2, mass_kg_m, n_modes, elements_per_span
         )
-        bend_shape, bend_moment = _hermite_evaluators(node_x, nodal, EI_Nm2)
-        desc = [f"vertical bending {i}" for i in range(1, n_modes + 1)]
-
+        shape, moment = _hermite_evaluators(node_x, nodal, EI_Nm2)
+    desc = [f"vertical bending {i}" for i in range(1, n_modes + 1)]
     if n_torsion_modes > 0:
-        if not GJ_Nm2 or not polar_mass_kg_m or GJ_Nm2 <= 0 or polar_mass_kg_m <= 0:
-            raise InputError(
-                f"torsion modes need GJ_Nm2 > 0 and polar_mass_kg_m > 0; got "
-                f"GJ_Nm2={GJ_Nm2}, polar_mass_kg_m={polar_mass_kg_m}"
-            )
-        kt = np.arange(1, n_torsion_modes + 1)
-        ft = (kt * np.pi / length) * np.sqrt(GJ_Nm2 / polar_mass_kg_m) / (2 * np.pi)
-        tamp = 1.0 / np.sqrt(polar_mass_kg_m * length / 2.0)
-
-        def shape(x, y):
-            tors = y[:, None] * tamp * np.sin(np.outer(x, kt) * np.pi / length)
-            return np.concatenate([bend_shape(x, y), tors], axis=1)
-
-        def moment(x):
-            return np.concatenate([bend_moment(x), np.zeros((x.size, kt.size))], axis=1)
-
-        freqs = np.concatenate([freqs, ft])
-        desc += [f"torsion {i}" for i in kt]
-    else:
-        shape, moment = bend_shape, bend_moment
-    n_all = freqs.size
+        freqs, shape, moment, tors = _add_torsion(freqs, shape, moment, length, GJ_Nm2,
+                                                  polar_mass_kg_m, n_torsion_modes)
+        desc += tors
     return ModalBridge(
         frequencies_hz=np.asarray(freqs, float),
-        damping_ratios=np.full(n_all, float(damping_ratio)),
+        damping_ratios=np.full(freqs.size, float(damping_ratio)),
         length_m=length,
         descriptions=tuple(desc),
         shape_fn=shape,

@@ -58,3 +58,20 @@ def test_torsion_modes():
     theta = b.vertical(x, 1.0)[:, 2]
     assert 2e4 * np.trapezoid(theta**2, x) == pytest.approx(1.0, rel=1e-8)
     assert b.vertical(np.array([5.0]), -2.0)[0, 2] == pytest.approx(-2 * theta[4000], rel=1e-9)
+
+
+def test_continuous_beam_frequencies_converge_at_the_hermite_rate():
+    """Reference: two equal spans (Blevins 1979, Table 8-1): mode 1 = simply supported span,
+    mode 2 = clamped-pinned span (beta L = 3.92660). The beam is built from the FE core's frame
+    element and sparse assembly; halving the element size divides the frequency error by
+    2^4 (cubic Hermite, consistent mass: error O(h^4)); observed rate 3.87-3.98 (2, 4, 8
+    elements per span), asserted within 3.8-4.2."""
+    exact = np.array([np.pi, 3.926602312]) ** 2 / L**2 * np.sqrt(EI / M) / (2 * np.pi)
+    err = []
+    for n_el in (2, 4, 8):
+        b = beam_bridge(None, EI, M, n_modes=2, spans_m=[L, L], elements_per_span=n_el)
+        err.append(b.frequencies_hz / exact - 1.0)
+    err = np.array(err)
+    assert np.all(err > 0)  # consistent mass: an upper bound (Rayleigh-Ritz)
+    rate = np.log2(err[:-1] / err[1:])
+    assert np.all((rate > 3.8) & (rate < 4.2)), rate
