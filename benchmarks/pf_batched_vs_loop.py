@@ -22,7 +22,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from fe_update.identify.identification import IdentifyOptions, identify_passage
+from fe_update.identify.identification import (
+    IdentifyOptions,
+    Passage,
+    PassageRecord,
+    identify_passage,
+)
 from fe_update.identify.model import VehicleParameterModel
 from fe_update.identify.smc import BootstrapFilter, FilterOptions
 from fe_update.identify.synthetic import RECORD_SIGN, simulate_run_record
@@ -100,14 +105,13 @@ def main() -> None:
     opts = IdentifyOptions(n_particles=N_PARTICLES, anneal=(1.0,), refine=False)
 
     t0, c0 = time.perf_counter(), time.process_time()
-    res = identify_passage(bridge, nominal, t, acc, sensors, 60.0, -1.5, 1, 0.5, opts,
-                           np.random.default_rng(2), road=road)
+    record, passage = PassageRecord(t, acc, sensors), Passage(60.0, -1.5, 1, 0.5, road)
+    res = identify_passage(bridge, nominal, record, passage, opts, np.random.default_rng(2))
     t_batched, c_batched = time.perf_counter() - t0, time.process_time() - c0
 
     t0, c0 = time.perf_counter(), time.process_time()
-    full = identify_passage(bridge, nominal, t, acc, sensors, 60.0, -1.5, 1, 0.5,
-                            IdentifyOptions(n_particles=N_PARTICLES), np.random.default_rng(2),
-                            road=road)
+    full = identify_passage(bridge, nominal, record, passage,
+                            IdentifyOptions(n_particles=N_PARTICLES), np.random.default_rng(2))
     t_full, c_full = time.perf_counter() - t0, time.process_time() - c0
 
     # the looped filter on the same observations and grid

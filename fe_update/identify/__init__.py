@@ -7,7 +7,13 @@ transition, Gaussian likelihood), the filter loop with named steps (:mod:`.smc`)
 :class:`IdentificationResult` out), the report writer and the ``fe-update identify`` CLI.
 """
 
-from fe_update.identify.identification import IdentifyOptions, auto_substeps, identify_passage
+from fe_update.identify.identification import (
+    IdentifyOptions,
+    Passage,
+    PassageRecord,
+    auto_substeps,
+    identify_passage,
+)
 from fe_update.identify.model import VehicleParameterModel, VehicleParticles
 from fe_update.identify.priors import ParameterPrior, PriorSet, relative_priors
 from fe_update.identify.resampling import ess_from_logw, log_normalise, systematic_resampling
@@ -22,7 +28,7 @@ from fe_update.identify.vehicle_params import (
 )
 
 __all__ = ["IDENTIFIED", "RECORD_SIGN", "TRUCK_DEFAULTS", "BootstrapFilter", "FilterOptions",
-           "FilterResult", "IdentificationResult", "IdentifyOptions", "ParameterPrior",
+           "FilterResult", "IdentificationResult", "IdentifyOptions", "ParameterPrior", "Passage", "PassageRecord",
            "PriorSet", "VehicleParameterModel", "VehicleParticles", "auto_substeps",
            "default_priors", "ess_from_logw", "identify_passage", "log_normalise",
            "nominal_vehicle", "relative_priors", "simulate_run_record",

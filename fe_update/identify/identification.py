@@ -11,6 +11,7 @@ accelerations.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -52,7 +53,9 @@ class IdentifyOptions(BaseModel):
     refine_substeps : Newmark steps per sample of that stage (at least ``substeps``; finer
     steps remove the step-size part of the model error, which the filter's global search
     tolerates but the final fit would turn into bias); refine_proposal_scale : widening of
-    the Laplace proposal of the final importance sampling.
+    the Laplace proposal of the final importance sampling; priors : the identified
+    parameters and their priors (default :func:`~fe_update.identify.vehicle_params.
+    default_priors` of ``prior_width`` around the nominal vehicle).
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -74,6 +77,7 @@ class IdentifyOptions(BaseModel):
     refine: bool = True
     refine_substeps: int = Field(default=16, ge=1, le=50)
     refine_proposal_scale: float = Field(default=1.5, ge=1.0, le=5.0)
+    priors: PriorSet | None = None
 
     @field_validator("anneal")
     @classmethod
@@ -123,52 +127,83 @@ def observed_on_grid(time_s: np.ndarray, acc: np.ndarray, entry_time_s: float,
     return np.column_stack([np.interp(t, time_s, acc[:, j]) for j in range(acc.shape[1])])
 
 
-def identify_passage(bridge, nominal: dict, time_s: np.ndarray, acc: np.ndarray,
-                     sensors_xy: np.ndarray, speed_kmh: float, lane_y_m: float, direction: int,
-                     entry_time_s: float, options: IdentifyOptions, rng: np.random.Generator,
-                     road: RoadProfile | None = None, priors: PriorSet | None = None,
-                     run_id: str = "run", sensor_ids=None, seed: int | None = None
-                     ) -> IdentificationResult:
+@dataclass(frozen=True)
+class PassageRecord:
+    """The measured side of one passage.
+
+    time_s (n_samples,) s; acc (n_samples, n_sensors) m/s2, positive up (workbook records);
+    sensors_xy (n_sensors, 2) m deck coordinates; sensor_ids (n_sensors,) labels (default
+    S1, S2, ...); run_id : the run's label in the result.
+    """
+
+    time_s: np.ndarray
+    acc: np.ndarray
+    sensors_xy: np.ndarray
+    sensor_ids: tuple[str, ...] | None = None
+    run_id: str = "run"
+
+
+@dataclass(frozen=True)
+class Passage:
+    """How the truck crossed: speed_kmh; lane_y_m lateral position of its centreline (m);
+    direction +1 (towards +x) or -1; entry_time_s record time at which the front axle
+    enters the deck; road : the road under the wheels (default: a smooth road)."""
+
+    speed_kmh: float
+    lane_y_m: float
+    direction: int
+    entry_time_s: float
+    road: RoadProfile | None = None
+
+
+@dataclass(frozen=True)
+class _Setup:
+    """What every stage of one identification shares (built once by
+    :func:`identify_passage`): the bridge, the template vehicle and its fixed keys, the
+    passage with its road, the record's rate fs_hz and the filter's substeps, the sensors
+    (n_sensors, 2) m, the priors, the observations (n_steps, n_sensors) and their noise std
+    (n_sensors,) m/s2."""
+
+    bridge: object
+    vehicle_model: int
+    template: object
+    fixed: dict
+    passage: Passage
+    road: RoadProfile
+    fs_hz: float
+    substeps: int
+    sensors_xy: np.ndarray
+    priors: PriorSet
+    observed: np.ndarray
+    sigma: np.ndarray
+
+    def stepper(self, substeps: int, free_vibration_s: float) -> VBIStepper:
+        """VBIStepper of the passage on a grid of ``substeps`` Newmark steps per sample."""
+        p = self.passage
+        return VBIStepper(self.bridge, self.template, self.road, p.speed_kmh / 3.6, p.lane_y_m,
+                          p.direction, 1.0 / (self.fs_hz * substeps), self.sensors_xy,
+                          free_vibration_s=free_vibration_s)
+
+
+def identify_passage(bridge, nominal: dict, record: PassageRecord, passage: Passage,
+                     options: IdentifyOptions, rng: np.random.Generator,
+                     seed: int | None = None) -> IdentificationResult:
     """Identify the vehicle parameters from one passage.
 
     bridge : ModalBridge; nominal : every key of the vehicle model (identified ones give the
-    prior centres, the others are held fixed); time_s (n_samples,), acc (n_samples, n_sensors)
-    m/s2 positive up; sensors_xy (n_sensors, 2) m; speed_kmh, lane_y_m, direction (+1/-1),
-    entry_time_s : the run; priors : default from ``options.prior_width``.
+    prior centres, the others are held fixed); record : the measured accelerations and
+    sensors; passage : speed, lane, direction, entry time and road; options : see
+    :class:`IdentifyOptions` (its ``priors`` default to ``options.prior_width`` around
+    nominal); seed : recorded in the result.
     """
-    vm = options.vehicle_model
-    priors = priors or default_priors(vm, nominal, options.prior_width)
-    names = priors.names
-    unknown = [n for n in names if n not in nominal]
-    if unknown:
-        raise InputError(f"prior parameter '{unknown[0]}' is not a key of vehicle Model-{vm}; "
-                         f"expected one of {sorted(nominal)}")
-    fixed = {k: v for k, v in nominal.items() if k not in names}
-    sensors_xy = np.atleast_2d(np.asarray(sensors_xy, float))
-    _check_sensors(sensors_xy, bridge.length_m, sensor_ids)
-    fs = nominal_rate_hz(np.asarray(time_s, float))
-    centre = np.array([[nominal[n] for n in names]])
-    template = build_vehicles(vm, fixed, names, centre)
-    road = road or smooth_road(-50.0, bridge.length_m + 50.0)
-    sub = options.substeps or auto_substeps(bridge.frequencies_hz, fs)
-    stepper = VBIStepper(bridge, template, road, speed_kmh / 3.6, lane_y_m, direction,
-                         1.0 / (fs * sub), sensors_xy, free_vibration_s=options.free_vibration_s)
-    # the level at which the last axle leaves a deck on elastic bearings is a load
-    # discontinuity whose Newmark response depends on the step size: stop one sample before it
-    # unless free vibration is filtered too
-    grid = stepper.time_s[::sub] if options.free_vibration_s > 0 else stepper.time_s[::sub][:-1]
-    observed = observed_on_grid(np.asarray(time_s, float), np.asarray(acc, float),
-                                entry_time_s, grid)
-    sigma = (np.full(observed.shape[1], options.noise_std_m_s2) if options.noise_std_m_s2
-             else options.noise_ratio * np.sqrt(np.mean(observed**2, axis=0)))
-    if not np.all(sigma > 0):
-        raise InputError("run record: a sensor's acceleration is identically zero over the "
-                         "passage; expected a measured signal (or give noise_std_m_s2)")
+    setup, stepper, grid = _setup(bridge, nominal, record, passage, options)
+    vm, fixed, priors, sigma, sub = (setup.vehicle_model, setup.fixed, setup.priors,
+                                     setup.sigma, setup.substeps)
     filt = FilterOptions(n_particles=options.n_particles, ess_threshold=options.ess_threshold,
                          move_when=options.move_when)
     proposal = None
     for factor in options.anneal:
-        model = VehicleParameterModel(stepper, vm, fixed, priors, observed, sigma * factor,
+        model = VehicleParameterModel(stepper, vm, fixed, priors, setup.observed, sigma * factor,
                                       options.discount, RECORD_SIGN, sub, options.outlier_sigma,
                                       options.kernel_floor, proposal)
         res = BootstrapFilter(model, filt).run(rng)
@@ -176,37 +211,79 @@ def identify_passage(bridge, nominal: dict, time_s: np.ndarray, acc: np.ndarray,
                              options.proposal_inflation)
     mean, std, ci95 = res.mean, res.std, res.ci95
     if options.refine:
-        mean, std, ci95 = _refined(bridge, template, road, speed_kmh, lane_y_m, direction, fs,
-                                   sub, sensors_xy, options, vm, fixed, priors, observed, sigma,
-                                   res, rng)
+        mean, std, ci95 = _refined(setup, options, res, rng)
+    return _result(setup, stepper, grid, record, options, res, (mean, std, ci95), seed)
+
+
+def _setup(bridge, nominal, record: PassageRecord, passage: Passage, options: IdentifyOptions):
+    """The shared :class:`_Setup`, the filter's stepper and its record grid (s)."""
+    vm = options.vehicle_model
+    priors = options.priors or default_priors(vm, nominal, options.prior_width)
+    names = priors.names
+    unknown = [n for n in names if n not in nominal]
+    if unknown:
+        raise InputError(f"prior parameter '{unknown[0]}' is not a key of vehicle Model-{vm}; "
+                         f"expected one of {sorted(nominal)}")
+    fixed = {k: v for k, v in nominal.items() if k not in names}
+    sensors_xy = np.atleast_2d(np.asarray(record.sensors_xy, float))
+    _check_sensors(sensors_xy, bridge.length_m, record.sensor_ids)
+    time_s = np.asarray(record.time_s, float)
+    fs = nominal_rate_hz(time_s)
+    centre = np.array([[nominal[n] for n in names]])
+    template = build_vehicles(vm, fixed, names, centre)
+    road = passage.road or smooth_road(-50.0, bridge.length_m + 50.0)
+    sub = options.substeps or auto_substeps(bridge.frequencies_hz, fs)
+    setup = _Setup(bridge, vm, template, fixed, passage, road, fs, sub, sensors_xy, priors,
+                   np.zeros((0, 0)), np.zeros(0))
+    stepper = setup.stepper(sub, options.free_vibration_s)
+    # the level at which the last axle leaves a deck on elastic bearings is a load
+    # discontinuity whose Newmark response depends on the step size: stop one sample before it
+    # unless free vibration is filtered too
+    grid = stepper.time_s[::sub] if options.free_vibration_s > 0 else stepper.time_s[::sub][:-1]
+    observed = observed_on_grid(time_s, np.asarray(record.acc, float), passage.entry_time_s,
+                                grid)
+    sigma = (np.full(observed.shape[1], options.noise_std_m_s2) if options.noise_std_m_s2
+             else options.noise_ratio * np.sqrt(np.mean(observed**2, axis=0)))
+    if not np.all(sigma > 0):
+        raise InputError("run record: a sensor's acceleration is identically zero over the "
+                         "passage; expected a measured signal (or give noise_std_m_s2)")
+    return replace(setup, observed=observed, sigma=sigma), stepper, grid
+
+
+def _result(setup: _Setup, stepper, grid, record: PassageRecord, options, res, posterior,
+            seed) -> IdentificationResult:
+    """The frozen result: the posterior, the filter's history and the passage re-simulated
+    with the posterior mean."""
+    mean, std, ci95 = posterior
+    vm, names, observed, sub = (setup.vehicle_model, setup.priors.names, setup.observed,
+                                setup.substeps)
     n = observed.shape[0]
-    best = stepper.with_vehicle(build_vehicles(vm, fixed, names, mean[None]))
+    best = stepper.with_vehicle(build_vehicles(vm, setup.fixed, names, mean[None]))
     sim = best.simulate(record_vehicle=False)
-    sids = tuple(sensor_ids) if sensor_ids is not None else tuple(
+    sids = tuple(record.sensor_ids) if record.sensor_ids is not None else tuple(
         f"S{j + 1}" for j in range(observed.shape[1]))
     return IdentificationResult(
-        run_id=run_id, vehicle_model=vm, names=tuple(names),
+        run_id=record.run_id, vehicle_model=vm, names=tuple(names),
         aliases=tuple(alias(vm, x) for x in names), mean=mean, std=std, ci95=ci95,
-        prior_lower=priors.lower, prior_upper=priors.upper, fixed=fixed,
+        prior_lower=setup.priors.lower, prior_upper=setup.priors.upper, fixed=setup.fixed,
         time_s=grid[:n], history_mean=res.history_mean, history_std=res.history_std,
         ess=res.ess, resampled=res.resampled, log_likelihood=res.log_likelihood,
-        noise_std_m_s2=sigma, sensor_ids=sids, measured_acc_m_s2=observed,
+        noise_std_m_s2=setup.sigma, sensor_ids=sids, measured_acc_m_s2=observed,
         predicted_acc_m_s2=RECORD_SIGN * sim.acc_m_s2[0, ::sub][:n],
         wheel_labels=tuple(sim.wheel_names), contact_force_N=sim.contact_N[0, ::sub][:n],
         static_wheel_load_N=sim.static_load_N[0], n_particles=options.n_particles, seed=seed)
 
 
-def _refined(bridge, template, road, speed_kmh, lane_y_m, direction, fs, sub, sensors_xy,
-             options, vm, fixed, priors, observed, sigma, res, rng):
+def _refined(setup: _Setup, options: IdentifyOptions, res, rng):
     """Posterior (mean, std, ci95) of :func:`fe_update.identify.refine.refine_posterior`
     started from the filter's posterior mean, on a grid of ``max(sub, refine_substeps)``
     Newmark steps per sample (the record samples stay at the same times)."""
-    fine = max(sub, options.refine_substeps)
-    stepper = VBIStepper(bridge, template, road, speed_kmh / 3.6, lane_y_m, direction,
-                         1.0 / (fs * fine), sensors_xy, free_vibration_s=options.free_vibration_s)
+    fine = max(setup.substeps, options.refine_substeps)
+    stepper = setup.stepper(fine, options.free_vibration_s)
+    observed, priors = setup.observed, setup.priors
     n = min(observed.shape[0], stepper.time_s[::fine].size - 1)
-    resid = RecordResiduals(stepper, vm, fixed, tuple(priors.names), observed[:n], sigma, fine,
-                            RECORD_SIGN)
+    resid = RecordResiduals(stepper, setup.vehicle_model, setup.fixed, tuple(priors.names),
+                            observed[:n], setup.sigma, fine, RECORD_SIGN)
     ref = refine_posterior(resid, priors, priors.to_internal(res.mean), options.n_particles,
                            rng, options.refine_proposal_scale)
     values = priors.to_natural(ref.z)

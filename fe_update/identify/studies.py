@@ -25,7 +25,12 @@ import numpy as np
 import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field
 
-from fe_update.identify.identification import IdentifyOptions, identify_passage
+from fe_update.identify.identification import (
+    IdentifyOptions,
+    Passage,
+    PassageRecord,
+    identify_passage,
+)
 from fe_update.identify.synthetic import simulate_run_record
 from fe_update.identify.vehicle_params import nominal_vehicle
 from fe_update.vbi import beam_bridge, build_road, iso8608_profiles
@@ -83,8 +88,9 @@ def run_case(case: StudyCase) -> dict:
     opts = IdentifyOptions(n_particles=case.n_particles, noise_ratio=case.noise_ratio,
                            prior_width=case.prior_width)
     t0 = time.perf_counter()
-    res = identify_passage(bridge, nominal, t, acc, sensors, case.speed_kmh, 0.0, 1, 0.5,
-                           opts, np.random.default_rng(case.seed + 2), road=road)
+    res = identify_passage(bridge, nominal, PassageRecord(t, acc, sensors),
+                           Passage(case.speed_kmh, 0.0, 1, 0.5, road), opts,
+                           np.random.default_rng(case.seed + 2))
     row = {"runtime_s": time.perf_counter() - t0}
     errs = []
     for i, n in enumerate(res.names):

@@ -11,7 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 from fe_update.errors import InputError
-from fe_update.identify.identification import IdentifyOptions, identify_passage
+from fe_update.identify.identification import (
+    IdentifyOptions,
+    Passage,
+    PassageRecord,
+    identify_passage,
+)
 from fe_update.identify.vehicle_params import nominal_vehicle
 
 #: chainage grid of the road under the wheels (m): spacing and run-out beyond the deck ends
@@ -105,11 +110,11 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
     xy = {s.sensor_id: (s.x_m, s.y_m) for s in wb.sensors}
     rec = run_.record
     sensors_xy = np.array([xy[s] for s in rec.sensor_ids], float)
-    return identify_passage(bridge, nominal, rec.time_s, rec.data, sensors_xy, run_.speed_kmh,
-                            run_.lane_y_m, run_.direction, run_.entry_time_s, options,
-                            np.random.default_rng(seed),
-                            road=surveyed_road(wb, bridge.length_m, profile_interpolation),
-                            run_id=run_.run_id, sensor_ids=rec.sensor_ids, seed=seed)
+    record = PassageRecord(rec.time_s, rec.data, sensors_xy, rec.sensor_ids, run_.run_id)
+    passage = Passage(run_.speed_kmh, run_.lane_y_m, run_.direction, run_.entry_time_s,
+                      surveyed_road(wb, bridge.length_m, profile_interpolation))
+    return identify_passage(bridge, nominal, record, passage, options,
+                            np.random.default_rng(seed), seed=seed)
 
 
 def identify_all_runs(wb, bridge, options: IdentifyOptions, seed: int = 0,

@@ -6,7 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fe_update.identify.identification import IdentifyOptions, identify_passage
+from fe_update.identify.identification import (
+    IdentifyOptions,
+    Passage,
+    PassageRecord,
+    identify_passage,
+)
 from fe_update.identify.synthetic import simulate_run_record
 from fe_update.identify.vehicle_params import nominal_vehicle
 from fe_update.vbi import beam_bridge, simulate
@@ -35,9 +40,9 @@ def test_law_et_al_two_axle_case_axle_forces():
     speed_kmh = 40.0 * 3.6
     t, acc = simulate_run_record(bridge, dict(type="model1", **truth), speed_kmh, 0.0, 1,
                                  sensors, FS, 0.05, np.random.default_rng(6), 0.5, road=road)
-    res = identify_passage(bridge, nominal, t, acc, sensors, speed_kmh, 0.0, 1, 0.5,
-                           IdentifyOptions(n_particles=2000), np.random.default_rng(7),
-                           road=road)
+    res = identify_passage(bridge, nominal, PassageRecord(t, acc, sensors),
+                           Passage(speed_kmh, 0.0, 1, 0.5, road),
+                           IdentifyOptions(n_particles=2000), np.random.default_rng(7))
     ref = simulate(bridge, model1(**truth), road, 40.0, sensors, dt_s=1.0 / (16 * FS),
                    record_vehicle=False)
     f_true = ref.contact_N[0, ::16][:res.time_s.size]

@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fe_update.identify.identification import IdentifyOptions, identify_passage
+from fe_update.identify.identification import (
+    IdentifyOptions,
+    Passage,
+    PassageRecord,
+    identify_passage,
+)
 from fe_update.identify.synthetic import simulate_run_record
 from fe_update.identify.vehicle_params import nominal_vehicle
 from fe_update.vbi import beam_bridge
@@ -28,9 +33,10 @@ def test_model3_suspension_stiffnesses_within_10pct():
     sensors = np.array([[12.0, -4.0], [12.0, 4.0]])
     t, acc = simulate_run_record(bridge, dict(type="model3", **truth), 60.0, 1.5, 1, sensors,
                                  FS, 0.05, np.random.default_rng(2), 0.5, road=road)
-    res = identify_passage(bridge, nominal, t, acc, sensors, 60.0, 1.5, 1, 0.5,
+    res = identify_passage(bridge, nominal, PassageRecord(t, acc, sensors),
+                           Passage(60.0, 1.5, 1, 0.5, road),
                            IdentifyOptions(vehicle_model=3, n_particles=1500),
-                           np.random.default_rng(3), road=road)
+                           np.random.default_rng(3))
     err = errors_pct(res, truth)
     print("Model-3 errors %:", {k: round(v, 2) for k, v in err.items()})
     assert set(res.aliases) == {"kv11", "kv21", "kv12", "kv22"}

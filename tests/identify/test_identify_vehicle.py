@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 
 from fe_update.errors import ModelError
-from fe_update.identify.identification import IdentifyOptions, identify_passage
+from fe_update.identify.identification import (
+    IdentifyOptions,
+    Passage,
+    PassageRecord,
+    identify_passage,
+)
 from fe_update.identify.synthetic import simulate_run_record
 from fe_update.identify.vehicle_params import nominal_vehicle
 from fe_update.vbi import beam_bridge
@@ -30,9 +35,9 @@ def test_model1_midspan_5pct_noise_within_5pct():
                                  FS, 0.05, np.random.default_rng(1), 0.5, road=road)
     runs = []
     for seed in (5, 6, 7):
-        res = identify_passage(bridge, nominal, t, acc, sensors, 60.0, 0.0, 1, 0.5,
-                               IdentifyOptions(n_particles=1000), np.random.default_rng(seed),
-                               road=road)
+        res = identify_passage(bridge, nominal, PassageRecord(t, acc, sensors),
+                               Passage(60.0, 0.0, 1, 0.5, road),
+                               IdentifyOptions(n_particles=1000), np.random.default_rng(seed))
         runs.append(errors_pct(res, truth))
         print("Model-1 errors %, seed", seed, {k: round(v, 2) for k, v in runs[-1].items()})
     err = np.array([[r[n] for n in MODEL1_FACTORS] for r in runs])
@@ -50,8 +55,8 @@ def short_case(noise_std=None, seed=11):
     t, acc = simulate_run_record(bridge, dict(type="model1", **truth), 90.0, 0.0, 1, sensors,
                                  FS, 0.05, np.random.default_rng(0), 0.2, road=road)
     opts = IdentifyOptions(n_particles=200, noise_std_m_s2=noise_std, anneal=(3.0, 1.0))
-    return identify_passage(bridge, nominal, t, acc, sensors, 90.0, 0.0, 1, 0.2, opts,
-                            np.random.default_rng(seed), road=road)
+    return identify_passage(bridge, nominal, PassageRecord(t, acc, sensors),
+                            Passage(90.0, 0.0, 1, 0.2, road), opts, np.random.default_rng(seed))
 
 
 def test_same_seed_identical_results():
