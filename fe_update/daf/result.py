@@ -10,13 +10,19 @@ import pandas as pd
 
 
 @dataclass(frozen=True)
-class ContourPanel:
-    """Mean DAF over a 2-D grid: ``z (n_y, n_x)`` on ``x (n_x,)`` and ``y (n_y,)``."""
+class _AxesPanel:
+    """A figure with named axes (the fields every x-y panel starts with)."""
 
     name: str
     title: str
     x_label: str
     y_label: str
+
+
+@dataclass(frozen=True)
+class ContourPanel(_AxesPanel):
+    """Mean DAF over a 2-D grid: ``z (n_y, n_x)`` on ``x (n_x,)`` and ``y (n_y,)``."""
+
     x: np.ndarray
     y: np.ndarray
     z: np.ndarray
@@ -24,13 +30,9 @@ class ContourPanel:
 
 
 @dataclass(frozen=True)
-class CurvePanel:
+class CurvePanel(_AxesPanel):
     """Curves ``label -> (x (n,), mean (n,), std (n,))`` plus code curves ``label -> (x, y)``."""
 
-    name: str
-    title: str
-    x_label: str
-    y_label: str
     series: dict
     code_curves: dict = field(default_factory=dict)
 

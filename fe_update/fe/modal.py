@@ -49,11 +49,6 @@ class BridgeModes:
     def n_modes(self) -> int:
         return int(self.frequencies_hz.shape[0])
 
-    @property
-    def angular_frequencies(self) -> np.ndarray:
-        """(n_modes,) ω = 2π f, rad/s."""
-        return 2.0 * np.pi * self.frequencies_hz
-
     def vertical_at(self, points_xy) -> np.ndarray:
         """Mass-normalised vertical deck ordinates (n_modes, n_points), m/sqrt(kg), z up.
 

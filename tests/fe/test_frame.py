@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from tests.fe._line_models import free_frequencies, line_of_frames, node_dofs
+from tests.fe._opensees import run_linear_static
 
 L = 10.0
 SECTION = {"E": 2.1e11, "G": 8.1e10, "A": 0.02, "Iy": 4.0e-4, "Iz": 1.5e-4, "J": 2.0e-4,
@@ -142,13 +143,7 @@ def test_static_tip_displacement_matches_opensees():
     ops.timeSeries("Linear", 1)
     ops.pattern("Plain", 1, 1)
     ops.load(n_elem + 1, *load)
-    ops.system("FullGeneral")
-    ops.numberer("Plain")
-    ops.constraints("Plain")
-    ops.integrator("LoadControl", 1.0)
-    ops.algorithm("Linear")
-    ops.analysis("Static")
-    ops.analyze(1)
+    run_linear_static(ops)
     reference = np.array(ops.nodeDisp(n_elem + 1))
     ops.wipe()
     np.testing.assert_allclose(tip, reference, rtol=1e-9, atol=1e-12 * np.abs(reference).max())

@@ -78,7 +78,7 @@ def test_modes_mass_normalised_sorted_and_signed(example_modes):
     phi = m.shapes.T
     np.testing.assert_allclose(phi.T @ (m.bridge.M @ phi), np.eye(m.n_modes), atol=1e-8)
     np.testing.assert_allclose(np.diag(phi.T @ (m.bridge.K @ phi)),
-                               m.angular_frequencies**2, rtol=1e-8)
+                               (2.0 * np.pi * m.frequencies_hz) ** 2, rtol=1e-8)
     assert np.all(np.diff(m.frequencies_hz) > 0)
     uz = m.shapes[:, m.bridge.deck_uz.ravel()]
     assert np.all(uz[np.arange(m.n_modes), np.argmax(np.abs(uz), axis=1)] > 0)

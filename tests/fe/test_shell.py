@@ -11,6 +11,7 @@ from fe_update.fe.elements import (
     shell_strains,
 )
 from tests.fe._line_models import assemble_shells, element_dofs, grid_quads, node_dofs
+from tests.fe._opensees import run_linear_static
 
 # MacNeal & Harder (1985), "A proposed standard set of problems to test finite element
 # accuracy", Finite Elements in Analysis and Design 1, 3–20, fig. 2: 0.24 × 0.12 patch.
@@ -160,13 +161,7 @@ def _cantilever_shell_vs_opensees(nodes, conn, loads, props, clamped):
     ops.pattern("Plain", 1, 1)
     for i in np.flatnonzero(np.abs(loads).sum(axis=1) > 0):
         ops.load(int(i + 1), *map(float, loads[i]))
-    ops.system("FullGeneral")
-    ops.numberer("Plain")
-    ops.constraints("Plain")
-    ops.integrator("LoadControl", 1.0)
-    ops.algorithm("Linear")
-    ops.analysis("Static")
-    ops.analyze(1)
+    run_linear_static(ops)
     reference = np.array([ops.nodeDisp(i + 1) for i in range(len(nodes))]).ravel()
     ops.wipe()
     return u, reference

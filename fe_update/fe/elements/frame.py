@@ -33,6 +33,16 @@ def _as_stack(value, n: int, name: str) -> np.ndarray:
     return arr
 
 
+def unit_rows(v: np.ndarray, zero_message) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of v (n, 3) scaled to unit length, and their lengths (n,); a row of zero (or
+    non-finite) length raises ValueError(``zero_message(row index)``)."""
+    size = np.linalg.norm(v, axis=1)
+    bad = np.flatnonzero(~(size > 0.0))
+    if bad.size:
+        raise ValueError(zero_message(int(bad[0])))
+    return v / size[:, None], size
+
+
 def frame_local_axes(xi: np.ndarray, xj: np.ndarray, vref: np.ndarray):
     """Element lengths and direction cosines.
 
@@ -51,13 +61,8 @@ def frame_local_axes(xi: np.ndarray, xj: np.ndarray, vref: np.ndarray):
     xi = np.atleast_2d(np.asarray(xi, dtype=float))
     xj = np.atleast_2d(np.asarray(xj, dtype=float))
     vref = np.broadcast_to(np.asarray(vref, dtype=float), xi.shape)
-    d = xj - xi
-    length = np.linalg.norm(d, axis=1)
-    bad = np.flatnonzero(~(length > 0.0))
-    if bad.size:
-        raise ValueError(f"frame element {bad[0]} has zero length (xi = xj = {xi[bad[0]]}); "
-                         "expected distinct end nodes")
-    ex = d / length[:, None]
+    ex, length = unit_rows(xj - xi, lambda e: f"frame element {e} has zero length (xi = xj = "
+                           f"{xi[e]}); expected distinct end nodes")
     y = np.cross(vref, ex)
     ny = np.linalg.norm(y, axis=1)
     scale = np.linalg.norm(vref, axis=1)

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fe_update.fe.elements.frame import rotate_to_global
+from fe_update.fe.elements.frame import rotate_to_global, unit_rows
 
 SHEAR_CORRECTION = 5.0 / 6.0
 #: elements per batch in shell_matrices (bounds the temporaries; results do not depend on it)
@@ -124,13 +124,9 @@ def shell_local_frame(xyz):
     xyz = np.asarray(xyz, dtype=float)
     if xyz.ndim != 3 or xyz.shape[1:] != (4, 3):
         raise ValueError(f"shell corner coordinates have shape {xyz.shape}; expected (n, 4, 3)")
-    normal = np.cross(xyz[:, 2] - xyz[:, 0], xyz[:, 3] - xyz[:, 1])
-    size = np.linalg.norm(normal, axis=1)
-    bad = np.flatnonzero(~(size > 0.0))
-    if bad.size:
-        raise ValueError(f"shell element {bad[0]} has zero area (corners {xyz[bad[0]].tolist()}); "
-                         "expected four distinct corners")
-    normal = normal / size[:, None]
+    normal, _ = unit_rows(np.cross(xyz[:, 2] - xyz[:, 0], xyz[:, 3] - xyz[:, 1]),
+                          lambda e: f"shell element {e} has zero area (corners "
+                          f"{xyz[e].tolist()}); expected four distinct corners")
     ex = 0.5 * (xyz[:, 1] + xyz[:, 2] - xyz[:, 0] - xyz[:, 3])
     ex = ex - np.sum(ex * normal, axis=1)[:, None] * normal
     ex = ex / np.linalg.norm(ex, axis=1)[:, None]
