@@ -6,23 +6,9 @@ import numpy as np
 import pytest
 
 from fe_update.fe.mesh import build_mesh, overhang_divisions
-from fe_update.model import load_model
+from tests.fe._models import model_variant
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-@pytest.fixture(scope="module")
-def example():
-    return load_model(ROOT / "models" / "example_bridge.toml")
-
-
-def _with(model, **sections):
-    """A copy of ``model`` with whole sub-tables updated (for mesh/geometry variants)."""
-    data = model.model_dump()
-    for section, values in sections.items():
-        data[section].update(values)
-    data["update"] = None
-    return type(model).model_validate(data)
 
 
 def test_example_counts(example):
@@ -88,7 +74,7 @@ def test_shells_counter_clockwise_and_cover_deck(example):
 ])
 def test_overhang_divisions(example, width, spacing, bay, expected):
     """Spec: each overhang gets max(1, round(overhang / spacing * elements_per_girder_bay))."""
-    model = _with(example, geometry={"deck_width_m": width, "girder_spacing_m": spacing},
+    model = model_variant(example, geometry={"deck_width_m": width, "girder_spacing_m": spacing},
                   mesh={"elements_per_girder_bay": bay})
     assert overhang_divisions(model) == expected
     mesh = build_mesh(model)
@@ -102,7 +88,7 @@ def test_continuous_spans_and_snapping(example):
     Fraction 0.37: span 1 target 7.4 -> nearest station 8.0; span 2 target 20 + 11.1 = 31.1
     -> nearest 32.0 (29.0 is 2.1 away). Fractions 1 of span 1 and 0 of span 2 share x = 20.
     """
-    model = _with(example, geometry={"spans_m": [20.0, 30.0],
+    model = model_variant(example, geometry={"spans_m": [20.0, 30.0],
                                      "cross_girders_at": [0.0, 0.37, 1.0]},
                   mesh={"elements_per_span": 10})
     mesh = build_mesh(model)
@@ -119,7 +105,7 @@ def test_continuous_spans_and_snapping(example):
 def test_single_girder(example):
     """One girder (documented choice): each half of the deck gets elements_per_girder_bay
     divisions; no cross girders; the girder is on the centreline."""
-    model = _with(example, geometry={"girder_count": 1, "girder_spacing_m": 0.0,
+    model = model_variant(example, geometry={"girder_count": 1, "girder_spacing_m": 0.0,
                                      "deck_width_m": 2.0}, mesh={"elements_per_girder_bay": 3})
     mesh = build_mesh(model)
     np.testing.assert_allclose(mesh.y_stations, np.linspace(-1, 1, 7), atol=1e-12)

@@ -11,28 +11,15 @@ from fe_update.errors import InputError, ModelError
 from fe_update.fe import build_bridge, mac, mac_matrix, modal_analysis
 from fe_update.fe.constraints import DOF_PER_NODE
 from fe_update.fe.modal import describe_modes
-from fe_update.model import load_model
+from tests.fe._models import model_variant
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
-def example():
-    return load_model(ROOT / "models" / "example_bridge.toml")
-
-
-def _variant(model, **sections):
-    data = model.model_dump()
-    for section, values in sections.items():
-        data[section].update(values)
-    data["update"] = None
-    return type(model).model_validate(data)
-
-
-@pytest.fixture(scope="module")
 def small(example):
     """A coarse copy of the example (6 x 4 shells) for dense eigen solves."""
-    return _variant(example, mesh={"elements_per_span": 6, "elements_per_girder_bay": 1})
+    return model_variant(example, mesh={"elements_per_span": 6, "elements_per_girder_bay": 1})
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +37,7 @@ def test_matrices_symmetric(example):
 def test_free_bridge_has_six_rigid_body_modes(small):
     """With every bearing stiffness 0 the bridge floats: exactly 6 zero eigenvalues (dense
     scipy.linalg.eigh as the reference solver), the 7th clearly elastic."""
-    free = _variant(small, bearings={"vertical_N_m": 0.0, "longitudinal_N_m": 0.0,
+    free = model_variant(small, bearings={"vertical_N_m": 0.0, "longitudinal_N_m": 0.0,
                                      "transverse_N_m": 0.0})
     bridge = build_bridge(free)
     w2 = sla.eigh(bridge.K.toarray(), bridge.M.toarray(), eigvals_only=True,
@@ -99,7 +86,7 @@ def test_sparse_shift_invert_matches_dense(small):
 ])
 def test_mechanism_is_a_model_error(small, bearings):
     """No stiffness against some rigid-body motion -> ModelError naming the bearings."""
-    model = _variant(small, bearings=bearings)
+    model = model_variant(small, bearings=bearings)
     with pytest.raises(ModelError, match=r"mechanism: \d+ near-zero-frequency mode.*bearings"):
         modal_analysis(model, n_modes=8)
 
