@@ -29,6 +29,7 @@ from fe_update.errors import InputError
 from fe_update.vbi.bridge import ModalBridge
 from fe_update.vbi.dense import DenseChunks
 from fe_update.vbi.integrators import Integrator, StepLoop, VBIResponse
+from fe_update.vbi.particles import ParticleBatch
 from fe_update.vbi.passage import Passage, plan_passage
 from fe_update.vbi.profile import RoadProfile
 from fe_update.vbi.shared import SharedVehicleMap
@@ -212,6 +213,13 @@ class VBIStepper:
         :func:`choose_integrator` for the methods."""
         integrator = choose_integrator(self.system, method)
         return integrator.simulate(record_vehicle, record_modal)
+
+    def sensor_accelerations(self, every: int = 1, members: int | None = None) -> np.ndarray:
+        """Station accelerations (n_batch, n_levels, n_stations) m/s2, down +, at the levels
+        0, every, 2 every, ... of a batch of DIFFERENT vehicles (particles), by
+        :class:`~fe_update.vbi.particles.ParticleBatch` (within round-off of the step loop);
+        members: batch members per pass."""
+        return ParticleBatch(self.system).accelerations(every, members)
 
 
 def simulate(

@@ -1,0 +1,353 @@
+"""Sensor accelerations of a large batch of DIFFERENT vehicles (particles) over one passage.
+
+The step loop spends its time in many small numpy operations on (n_batch, n_modes) arrays at
+every step. Here the coupled Newmark recursion is split at the tyres into two subsystems that
+only share the n_wheels contact forces, and each is advanced the way that suits it. The
+discrete equations are the step loop's, so the results agree with it to round-off (measured
+3e-13 to 4e-11 of the largest acceleration, tests/vbi/test_particles.py and
+benchmarks/vbi_particle_batch.py).
+
+- The bridge (common to the batch; per mode a time-invariant Newmark map ``A_m``, 3x3 on
+  (q, q', q''), with the eigenvalues lam, conj(lam), 0) is advanced in BLOCKS of time steps
+  by level-3 BLAS products: from the complex modal coordinate ``xi = left . x`` at the
+  block's start and the block's wheel forces to the deflections under the wheels, the station
+  accelerations and the next block's coordinates (kernels ``2 Re(right lam^l xi)`` and the
+  Markov parameters ``A_m^l b_m``, built once per block). Inside a block, only the
+  deflection under the wheels (n_wheels, n_batch) is formed per step.
+- Each vehicle WITH its tyres (driven by the deck-minus-road displacement under its wheels, so
+  it has no rigid-body mode) is advanced in its own modal coordinates: Newmark average
+  acceleration is the trapezoidal rule on the first-order form ``z' = A_c z + B_c g``
+  (z = (v, v'); Hughes 1987, ch. 9), so with ``A_c = X diag(s) X^-1`` each coordinate obeys
+  ``zeta_{k+1} = mu zeta_k + beta (g_k + g_{k+1})``, ``mu = (1 + h s)/(1 - h s)``, h = dt/2,
+  kept as real 2x2 blocks (a complex pair, or two real multipliers of overdamped modes).
+- Per step and member, the contact forces solve the step loop's symmetric positive definite
+  capacitance system (n_wheels unknowns: tyre and suspension compliance plus the deck's
+  ``phi D^-1 phi^T``), elementwise over the batch.
+
+Arrays of the block loop have the batch axis LAST (contiguous rows of n_batch values, the
+fast layout for the per-member elementwise work); the result is returned batch first. Cost per
+step: about 15 operations on (n_wheels or 2 nv, n_batch) arrays; per block a few products of
+(., 2 n_modes) or (., block n_wheels) by n_batch columns. Limits: tyre dampers (c_c != 0) and
+vehicles without DOFs use the step loop, and so does a batch with a (nearly) defective vehicle
+(critically damped: eigenvector condition number above 1e8), whose modal coordinates would
+amplify round-off.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fe_update.vbi.integrators import Integrator, Recording, StepLoop
+from fe_update.vbi.shared import blas_controller
+from fe_update.vbi.system import GAMMA, CoupledSystem
+
+BLOCK = 32  # Newmark steps per block of bridge kernels (24-48 cost the same)
+_MAX_CONDITION = 1e8
+
+
+@dataclass(frozen=True)
+class BridgeKernels:
+    """Per-mode Newmark map of the bridge, common to the batch.
+
+    A (n_modes, 3, 3) on the state (q, q', q'') and b (n_modes, 3), the response to a unit
+    modal force at the new level (the step loop's recursion); Ab_pow (L + 1, n_modes, 3) the
+    Markov parameters A^l b. A has the eigenvalues lam, conj(lam) and 0 (the acceleration is
+    fixed by equilibrium), so for l >= 1 ``A^l x = 2 Re(right lam^l (left . x))``: a block
+    starts from the complex modal coordinate xi = left . x (n_modes,) alone. right, left
+    (n_modes, 3) complex with left . right = 1; lb = left . b."""
+
+    A: np.ndarray
+    b: np.ndarray
+    Ab_pow: np.ndarray
+    lam: np.ndarray
+    right: np.ndarray
+    left: np.ndarray
+    lb: np.ndarray
+
+    @classmethod
+    def of(cls, system: CoupledSystem, L: int) -> BridgeKernels:
+        c, mb = system.newmark, system.modal
+        D = mb.D
+        row_q = np.stack([c.a0 + c.a1 * mb.cb, c.a2 + c.a4 * mb.cb, c.a3 + c.a5 * mb.cb], 1)
+        row_q = row_q / D[:, None]
+        row_dd = c.a0 * row_q - np.array([c.a0, c.a2, c.a3])
+        row_d = c.dt * GAMMA * row_dd + np.array([0.0, 1.0, c.dt * (1 - GAMMA)])
+        A = np.stack([row_q, row_d, row_dd], axis=1)
+        b = np.stack([1.0 / D, c.dt * GAMMA * c.a0 / D, c.a0 / D], axis=1)
+        Ab_pow = np.empty((L + 1,) + b.shape)
+        Ab_pow[0] = b
+        for lag in range(1, L + 1):
+            Ab_pow[lag] = np.einsum("mij,mj->mi", A, Ab_pow[lag - 1])
+        w, V = np.linalg.eig(A)
+        pick = np.argmax(w.imag, axis=1)
+        rows = np.arange(A.shape[0])
+        left = np.linalg.inv(V)[rows, pick]
+        return cls(A, b, Ab_pow, w[rows, pick], V[rows, :, pick], left,
+                   np.einsum("mi,mi->m", left, b))
+
+
+def spd_solve(C: np.ndarray, v: np.ndarray, shift: np.ndarray, out: np.ndarray) -> None:
+    """x with (C + shift) x = v into out, for a stack of small symmetric positive definite
+    systems stored matrix axes FIRST: C (n, n, m), shift (n, n) common, v and out (n, m).
+    Gaussian elimination without pivoting, elementwise over the stack (stable for SPD
+    matrices: its pivots are those of the Cholesky factorisation, all positive): for n of a
+    few, far faster than one LAPACK call per system; n = 2 by Cramer's rule."""
+    n = C.shape[0]
+    if n == 2:
+        c00, c01, c11 = C[0, 0] + shift[0, 0], C[0, 1] + shift[0, 1], C[1, 1] + shift[1, 1]
+        det = c00 * c11
+        det -= c01 * c01
+        np.multiply(c11, v[0], out=out[0])
+        out[0] -= c01 * v[1]
+        np.multiply(c00, v[1], out=out[1])
+        out[1] -= c01 * v[0]
+        out /= det
+        return
+    M = np.concatenate([C + shift[..., None], v[:, None]], axis=1)  # (n, n + 1, m)
+    for p in range(n):
+        for i in range(p + 1, n):
+            M[i, p:] -= (M[i, p] / M[p, p]) * M[p, p:]
+    for p in range(n - 1, -1, -1):
+        out[p] = (M[p, n] - np.einsum("jm,jm->m", M[p, p + 1 : n], out[p + 1 :])) / M[p, p]
+
+
+def _pair_blocks(s: np.ndarray):
+    """Per member, the nv real 2x2 blocks of 2 nv eigenvalues s (n_b, 2 nv) of a real
+    matrix: each complex pair (its member with Im > 0) is one block, the real eigenvalues
+    are taken two by two. Returns the eigenvalue indices of each block's two components
+    first, second (n_b, nv) and is_complex (n_b, nv)."""
+    nb, n2 = s.shape
+    key = np.where(s.imag > 0, 0, np.where(s.imag == 0, 1, 2))
+    order = np.argsort(key, axis=1, kind="stable")
+    n_c = np.sum(s.imag > 0, axis=1)[:, None]
+    q = np.arange(n2 // 2)[None]
+    cplx = q < n_c
+    pos_first = np.where(cplx, q, n_c + 2 * (q - n_c))
+    pos_second = np.where(cplx, q, pos_first + 1)
+    return (np.take_along_axis(order, pos_first, 1), np.take_along_axis(order, pos_second, 1),
+            cplx)
+
+
+@dataclass(frozen=True)
+class VehicleModes:
+    """Modal coordinates of the vehicles with their tyres (module docstring) as real 2x2
+    blocks, members LAST: a complex pair of multipliers mu = a +- ib is the block (Re zeta,
+    Im zeta) -> [[a, -b], [b, a]], two real multipliers the diagonal block of their
+    coordinates.
+
+    R (2, 2, nv, n_b) the block maps; B2 (2, nv, n_wheels, n_b) the input of the wheel forces
+    g = k (y - r) of both levels of a step, (1 + mu) beta; rows (n_wheels, 2, nv, n_b) the
+    rows giving Rinv k A v from the blocks, with Rinv (n_wheels, n_wheels, n_b) = k^-1 +
+    A V^-1 A^T the vehicles' instantaneous compliance at the wheels (tyre and suspension);
+    RinvP = Rinv P (n_wheels, n_b); mu, beta, Xinv the complex eigen quantities (members
+    first) for the initial state; first, second, is_complex the blocks' eigenvalues
+    (:func:`_pair_blocks`); condition (n_b,) of the eigenvector matrix."""
+
+    R: np.ndarray
+    B2: np.ndarray
+    rows: np.ndarray
+    Rinv: np.ndarray
+    RinvP: np.ndarray
+    mu: np.ndarray
+    beta: np.ndarray
+    Xinv: np.ndarray
+    first: np.ndarray
+    second: np.ndarray
+    is_complex: np.ndarray
+    condition: np.ndarray
+
+    @classmethod
+    def of(cls, system: CoupledSystem) -> VehicleModes:
+        veh, h, wh = system.vehicle, system.newmark.h, system.wheels
+        nb, nv, nw = veh.n_batch, veh.n_dof, veh.n_wheels
+        A, k = veh.contact_dof, veh.contact_k_N_m
+        Minv = np.linalg.inv(veh.M)
+        Kt = veh.K + np.einsum("bw,wi,wj->bij", k, A, A)
+        Ac = np.zeros((nb, 2 * nv, 2 * nv))
+        Ac[:, :nv, nv:] = np.eye(nv)
+        Ac[:, nv:, :nv] = -Minv @ Kt
+        Ac[:, nv:, nv:] = -Minv @ veh.C
+        Bc = np.zeros((nb, 2 * nv, nw))
+        Bc[:, nv:] = Minv @ A.T
+        s, X = np.linalg.eig(Ac)
+        Xinv = np.linalg.inv(X)
+        mu = (1 + h * s) / (1 - h * s)
+        beta = h * (Xinv @ Bc) / (1 - h * s)[..., None]
+        Rinv = wh.AVA + np.einsum("bw,wv->bwv", wh.Ginv, np.eye(nw))
+        E = (Rinv * k[:, None, :]) @ (A @ X[:, :nv])  # (n_b, nw, 2 nv): Rinv k A v = Re(E zeta)
+        first, second, cplx = _pair_blocks(s)
+        R, B2, rows = _block_parts(mu, (1 + mu)[..., None] * beta, E, first, second, cplx)
+        return cls(R, B2, rows, np.ascontiguousarray(Rinv.transpose(1, 2, 0)),
+                   np.einsum("bij,bj->ib", Rinv, wh.static_load_N), mu, beta, Xinv, first,
+                   second, cplx, np.linalg.cond(X))
+
+    def blocks_of(self, zeta: np.ndarray) -> np.ndarray:
+        """(2, nv, n_b) block coordinates of complex modal coordinates zeta (n_b, 2 nv)."""
+        z1 = np.take_along_axis(zeta, self.first, 1)
+        z2 = np.take_along_axis(zeta, self.second, 1)
+        p1 = np.where(self.is_complex, z1.imag, z2.real)
+        return np.ascontiguousarray(np.stack([z1.real, p1]).transpose(0, 2, 1))
+
+
+def _block_parts(mu, beta2, E, first, second, cplx):
+    """R (2, 2, nv, n_b), B2 (2, nv, nw, n_b), rows (nw, 2, nv, n_b) of the real blocks
+    (:class:`VehicleModes`): a complex block's coordinates are (Re zeta, Im zeta) and its
+    output 2 Re(E zeta) (the conjugate coordinate gives the other half)."""
+    m1, m2 = np.take_along_axis(mu, first, 1), np.take_along_axis(mu, second, 1)
+    R = np.where(cplx, np.stack([np.stack([m1.real, -m1.imag]), np.stack([m1.imag, m1.real])]),
+                 np.stack([np.stack([m1.real, 0 * m1.real]), np.stack([0 * m2.real, m2.real])]))
+    b1 = np.take_along_axis(beta2, first[..., None], 1)
+    b2 = np.take_along_axis(beta2, second[..., None], 1)
+    c3 = cplx[..., None]
+    B2 = np.stack([b1.real, np.where(c3, b1.imag, b2.real)])  # (2, n_b, nv, nw)
+    e1 = np.take_along_axis(E, first[:, None], 2)
+    e2 = np.take_along_axis(E, second[:, None], 2)
+    c2 = cplx[:, None]
+    rows = np.stack([np.where(c2, 2 * e1.real, e1.real),
+                     np.where(c2, -2 * e1.imag, e2.real)])  # (2, n_b, nw, nv)
+    return (np.ascontiguousarray(R.transpose(0, 1, 3, 2)),
+            np.ascontiguousarray(B2.transpose(0, 2, 3, 1)),
+            np.ascontiguousarray(rows.transpose(2, 0, 3, 1)))
+
+
+def _block_bridge(kern: BridgeKernels, phi: np.ndarray, ps: np.ndarray, out_levels):
+    """Common kernels of one block of L levels (phi (L, n_wheels, n_modes) under the wheels;
+    out_levels: block positions 1..L of the output levels; ps (n_st, n_modes) stations).
+
+    Returns G (L n_wheels + n_out n_st, 2 n_modes): from the block's initial coordinates
+    (Re xi, Im xi) to the free deflections under the wheels at every level, then to the free
+    station accelerations at the output levels; H (L, n_wheels, L n_wheels): block l holds
+    the deflection at level l per unit wheel force at the earlier levels of the block
+    (columns of levels >= l are zero); M (2 n_modes + n_out n_st, L n_wheels): from the
+    block's wheel forces to the coordinates (Re xi, Im xi) at its end and to the station
+    accelerations; lam^L (n_modes,) complex."""
+    L, nw, nm = phi.shape
+    lags = np.arange(1, L + 1)
+    o = np.asarray(out_levels, int)
+    powers = kern.lam[None] ** np.arange(L + 1)[:, None]  # (L + 1, n_modes)
+    kq = 2 * kern.right[:, 0] * powers[lags]  # (L, nm): q at lag l per unit xi
+    kdd = 2 * kern.right[:, 2] * powers[o]  # (n_out, nm)
+
+    def real_cols(z):  # Re(z xi) = Re z Re xi - Im z Im xi
+        return np.concatenate([z.real, -z.imag], axis=-1)
+
+    G = np.concatenate([real_cols(kq[:, None] * phi).reshape(L * nw, 2 * nm),
+                        real_cols(kdd[:, None] * ps[None]).reshape(-1, 2 * nm)])
+    diff = lags[:, None] - lags[None, :]  # l - j
+    hq = np.where((diff > 0)[..., None], kern.Ab_pow[np.clip(diff, 0, L), :, 0], 0.0)
+    H = np.einsum("lwm,ljm,jvm->lwjv", phi, hq, phi).reshape(L, nw, L * nw)
+    to_end = powers[L - lags] * kern.lb  # (L, nm): xi at the block end per unit modal force
+    M_xi = np.einsum("jm,jwm->mjw", to_end, phi).reshape(nm, L * nw)
+    d_o = o[:, None] - lags[None, :]  # l_out - j
+    hdd = np.where((d_o >= 0)[..., None], kern.Ab_pow[np.clip(d_o, 0, L), :, 2], 0.0)
+    H_acc = np.einsum("jwm,ojm,sm->osjw", phi, hdd, ps).reshape(-1, L * nw)
+    M = np.concatenate([M_xi.real, M_xi.imag, H_acc])
+    return G, H, M, powers[L]
+
+
+class ParticleBatch(Integrator):
+    """Station accelerations of a batch of different vehicles (module docstring). The full
+    whole-passage response (:meth:`record`) is the step loop's."""
+
+    def record(self, recording: Recording) -> dict:
+        return StepLoop(self.system).record(recording)
+
+    def fast_path(self) -> bool:
+        """True when the split formulation applies (module docstring, limits)."""
+        veh = self.system.vehicle
+        return veh.n_dof > 0 and not np.any(veh.contact_c_Ns_m)
+
+    def accelerations(self, every: int = 1, members: int | None = None) -> np.ndarray:
+        """(n_batch, n_levels, n_stations) m/s2, down +, at the levels 0, every, 2 every, ...
+        (n_levels = (n_steps - 1) // every + 1), batch first (a transposed view of the
+        block loop's array); members: batch members per pass (default all)."""
+        s = self.system
+        levels = np.arange(0, s.passage.n_steps, int(every))
+        if not self.fast_path():
+            return self._by_steps(levels)
+        step = members or s.n_batch
+        kern = BridgeKernels.of(s, BLOCK)
+        with blas_controller().limit(limits=1, user_api="blas"):
+            parts = [self._run(kern, np.arange(i, min(i + step, s.n_batch)), levels)
+                     for i in range(0, s.n_batch, step)]
+        if any(p is None for p in parts):
+            return self._by_steps(levels)
+        return np.concatenate(parts, axis=0)
+
+    def _by_steps(self, levels: np.ndarray) -> np.ndarray:
+        acc = StepLoop(self.system).simulate(record_vehicle=False).acc_m_s2
+        return acc[:, levels]
+
+    def _run(self, kern: BridgeKernels, idx: np.ndarray, levels: np.ndarray):
+        """Accelerations (n_idx, n_levels, n_st) of members idx by the block loop, or None
+        when a vehicle's modal coordinates are ill-conditioned."""
+        s = self.system.take(idx) if idx.size != self.system.n_batch else self.system
+        p = s.passage
+        modes = VehicleModes.of(s)
+        if not np.all(modes.condition < _MAX_CONDITION):
+            return None
+        state = _initial(s, modes, kern)
+        acc = np.empty((levels.size, p.station_phi.shape[0], idx.size))
+        acc[levels == 0] = 0.0  # static equilibrium: q'' = 0
+        k = np.ascontiguousarray(s.wheels.k_c.T)
+        road = np.ascontiguousarray(np.moveaxis(p.road_r, 0, -1))  # (n_steps, nw, n_road)
+        for k0 in range(0, p.n_steps - 1, BLOCK):
+            ks = np.arange(k0 + 1, min(k0 + 1 + BLOCK, p.n_steps))
+            want = (levels >= ks[0]) & (levels <= ks[-1])
+            bridge = _block_bridge(kern, p.phi[ks], p.station_phi, levels[want] - k0)
+            acc[want] = _advance(state, modes, bridge, s.modal.S_deck[ks], k, road[ks],
+                                 acc.shape[1])
+        return acc.transpose(2, 0, 1)  # members first (a view: no copy of the record)
+
+
+def _initial(system: CoupledSystem, modes: VehicleModes, kern: BridgeKernels) -> dict:
+    """Block-loop state at level 0 (static equilibrium), members last: the bridge's modal
+    coordinates xi (2, n_modes, n_b) (re, im) and the vehicles' block coordinates (2, nv,
+    n_b) of zeta_hat, the part of the next level's coordinates known before its wheel
+    input."""
+    s0 = system.initial_state()
+    x = np.stack([s0.q, s0.dq, s0.ddq], axis=1)  # (nb, 3, nm)
+    xi = np.einsum("mi,bim->mb", kern.left, x)
+    zeta = np.einsum("bij,bj->bi", modes.Xinv, np.concatenate([s0.v, s0.dv], axis=1))
+    y0 = s0.q @ system.passage.phi[0].T
+    g0 = system.vehicle.contact_k_N_m * (y0 - system.passage.road_r[:, 0])
+    zh = modes.mu * zeta + np.einsum("biw,bw->bi", modes.beta, g0)
+    return {"xi": np.stack([xi.real, xi.imag]), "blocks": modes.blocks_of(zh)}
+
+
+def _advance(state: dict, modes: VehicleModes, bridge, S, k, r, n_st: int) -> np.ndarray:
+    """Advance the state over one block of L = len(S) levels, members last: S (L, nw, nw)
+    deck compliance under the wheels, k (nw, n_b) tyre stiffness, r (L, nw, n_road) road
+    under the wheels. Per level: the vehicles' predicted Rinv k A v (tyre input of the level
+    not yet applied) and the deck's predicted deflection d under the wheels give the contact
+    forces by (Rinv + S) f = Rinv (P + k A v) - u, u = d - r; then the wheel inputs
+    g = k (u + S f) move the vehicles' coordinates. Returns the station accelerations of the
+    block's output levels (n_out, n_st, n_b)."""
+    G, H, M, lam_L = bridge
+    xi, P = state["xi"], state["blocks"]
+    nm, nb = xi.shape[1:]
+    L, nw = S.shape[0], S.shape[-1]
+    free = G @ xi.reshape(2 * nm, nb)
+    d_free = free[: L * nw].reshape(L, nw, nb)
+    F = np.empty((L * nw, nb))
+    u, v = np.empty((nw, nb)), np.empty((nw, nb))
+    for j in range(L):
+        np.einsum("wcib,cib->wb", modes.rows, P, out=v)
+        np.subtract(d_free[j], r[j], out=u)
+        if j:
+            u += H[j, :, : j * nw] @ F[: j * nw]
+        v += modes.RinvP
+        v -= u
+        f = F[j * nw : (j + 1) * nw]
+        spd_solve(modes.Rinv, v, S[j], out=f)
+        u += S[j] @ f
+        u *= k
+        P = np.einsum("cdib,dib->cib", modes.R, P)
+        P += np.einsum("ciwb,wb->cib", modes.B2, u)
+    state["blocks"] = P
+    out = M @ F
+    xc = (xi[0] + 1j * xi[1]) * lam_L[:, None] + (out[:nm] + 1j * out[nm : 2 * nm])
+    state["xi"] = np.stack([xc.real, xc.imag])
+    return (free[L * nw :] + out[2 * nm :]).reshape(-1, n_st, nb)
