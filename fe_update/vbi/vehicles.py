@@ -34,6 +34,7 @@ model3 wheel has both points on its own track. Lateral offsets are in the vehicl
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -181,21 +182,32 @@ def moving_forces(loads_N, offsets_m=(0.0,), track_width_m: float = 0.0) -> Vehi
         raise InputError(f"moving force: {P.shape[1]} loads but {off.size} axle offsets")
     n_b, n_w = P.shape
     empty = np.zeros((n_b, 0, 0))
+    wheels = _planar_wheels(off, track_width_m, [f"axle{i + 1}" for i in range(n_w)])
     return VehicleModel(
-        "moving_force",
-        empty,
-        empty,
-        empty,
-        np.zeros((n_w, 0)),
-        np.zeros((n_b, n_w)),
-        np.zeros((n_b, n_w)),
-        P,
-        off,
-        _planar_y(n_w, track_width_m),
-        _planar_track(n_w),
-        tuple(f"axle{i + 1}" for i in range(n_w)),
-        (),
+        kind="moving_force", M=empty, C=empty, K=empty, contact_dof=np.zeros((n_w, 0)),
+        contact_k_N_m=np.zeros((n_b, n_w)), contact_c_Ns_m=np.zeros((n_b, n_w)),
+        static_load_N=P, dof_names=(), **wheels._asdict(),
     )
+
+
+class _Wheels(NamedTuple):
+    """The wheel geometry fields of a VehicleModel (see there)."""
+
+    wheel_offset_m: np.ndarray
+    wheel_y_m: np.ndarray
+    wheel_track: np.ndarray
+    wheel_names: tuple[str, ...]
+
+
+def _wheels(offsets, wheel_y, wheel_track, names) -> _Wheels:
+    return _Wheels(np.asarray(offsets, float), np.asarray(wheel_y, float),
+                   np.asarray(wheel_track, int), tuple(names))
+
+
+def _planar_wheels(offsets, track_width_m: float, names) -> _Wheels:
+    """Axles of a planar vehicle: each spreads its force over both wheel tracks."""
+    n_w = len(names)
+    return _wheels(offsets, _planar_y(n_w, track_width_m), _planar_track(n_w), names)
 
 
 def _planar_y(n_w, track_width_m):
@@ -206,24 +218,16 @@ def _planar_track(n_w):
     return np.tile([0, 1], (n_w, 1))
 
 
-def _finish(
-    kind, M, C, K, A, kc, cc, offsets, wheel_y, wheel_track, wheel_names, dof_names, translational
-):
-    P = _static_loads(M, K, A, kc, translational)
+def _finish(kind: str, matrices, contact, wheels: _Wheels, dof_names, translational
+            ) -> VehicleModel:
+    """The VehicleModel of internal matrices (M, C, K), contact (A, kc, cc) and wheels, its
+    static wheel loads from gravity on the translational DOFs (:func:`_static_loads`)."""
+    M, C, K = matrices
+    A, kc, cc = contact
     return VehicleModel(
-        kind,
-        M,
-        C,
-        K,
-        A,
-        kc,
-        cc,
-        P,
-        np.asarray(offsets, float),
-        np.asarray(wheel_y, float),
-        np.asarray(wheel_track, int),
-        tuple(wheel_names),
-        tuple(dof_names),
+        kind=kind, M=M, C=C, K=K, contact_dof=A, contact_k_N_m=kc, contact_c_Ns_m=cc,
+        static_load_N=_static_loads(M, K, A, kc, translational), dof_names=tuple(dof_names),
+        **wheels._asdict(),
     )
 
 
@@ -233,21 +237,9 @@ def sprung_mass(mass_kg, stiffness_N_m, damping_Ns_m=0.0, track_width_m: float =
     n_b = p["mass_kg"].size
     M = p["mass_kg"][:, None, None].copy()
     zero = np.zeros((n_b, 1, 1))
-    return _finish(
-        "sprung_mass",
-        M,
-        zero,
-        zero,
-        np.ones((1, 1)),
-        p["stiffness_N_m"][:, None],
-        p["damping_Ns_m"][:, None],
-        [0.0],
-        _planar_y(1, track_width_m),
-        _planar_track(1),
-        ["axle1"],
-        ["z_mass"],
-        np.array([1.0]),
-    )
+    contact = (np.ones((1, 1)), p["stiffness_N_m"][:, None], p["damping_Ns_m"][:, None])
+    return _finish("sprung_mass", (M, zero, zero), contact,
+                   _planar_wheels([0.0], track_width_m, ["axle1"]), ["z_mass"], np.array([1.0]))
 
 
 def model1(
@@ -277,11 +269,10 @@ def model1(
     M, C, K = _model1_matrices(p)
     A = np.array([[0, 1.0, 0, 0], [0, 0, 0, 1.0]])
     kc, cc = _tyres(p, ("front", "rear"))
-    return _finish(
-        "model1", M, C, K, A, kc, cc, [0.0, float(axle_spacing_m)], _planar_y(2, track_width_m),
-        _planar_track(2), ["front", "rear"],
-        ["z_sprung_front", "z_unsprung_front", "z_sprung_rear", "z_unsprung_rear"], np.ones(4),
-    )
+    wheels = _planar_wheels([0.0, float(axle_spacing_m)], track_width_m, ["front", "rear"])
+    return _finish("model1", (M, C, K), (A, kc, cc), wheels,
+                   ["z_sprung_front", "z_unsprung_front", "z_sprung_rear", "z_unsprung_rear"],
+                   np.ones(4))
 
 
 def _model1_matrices(p: dict):
@@ -412,10 +403,8 @@ def model2(
         + [f"body_mode_{k + 1}" for k in range(nv - 4)]
         + ["z_unsprung_front", "z_unsprung_rear"]
     )
-    return _finish(
-        "model2", M, C, K, A, kc, cc, [0.0, float(axle_spacing_m)], _planar_y(2, track_width_m),
-        _planar_track(2), ["front", "rear"], dofs, trans,
-    )
+    wheels = _planar_wheels([0.0, float(axle_spacing_m)], track_width_m, ["front", "rear"])
+    return _finish("model2", (M, C, K), (A, kc, cc), wheels, dofs, trans)
 
 
 def _model2_matrices(p: dict, Lb: float, xi: np.ndarray, nb: int):
@@ -502,7 +491,8 @@ def model3(
     trans = np.concatenate([[1.0, 0, 0, 1, 1, 1, 1], np.zeros(nb)])
     dofs = (["z_body", "pitch", "roll"] + [f"z_unsprung_{c}" for c in MODEL3_CORNERS]
             + [f"body_mode_{k + 1}" for k in range(nb)])
-    return _finish("model3", M, C, K, A, kc, cc, off, wy, wt, MODEL3_CORNERS, dofs, trans)
+    return _finish("model3", (M, C, K), (A, kc, cc), _wheels(off, wy, wt, MODEL3_CORNERS), dofs,
+                   trans)
 
 
 def _model3_corner_params(corner_params: dict) -> dict:
