@@ -1,6 +1,7 @@
 """The atomic output-folder mechanism every command uses, and the refusals that keep field
 data safe (an --out that would replace inputs, the working folder, a file or a foreign folder)."""
 
+import os
 import shutil
 from pathlib import Path
 
@@ -104,3 +105,188 @@ def test_update_refuses_an_existing_file_as_out(tmp_path, capsys, monkeypatch):
     assert code == 2 and len(err) == 1 and "existing file" in err[0]
     assert target.read_text() == "keep me"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["result.txt"]
+
+
+# ---------------------------------------------------------------------------- output files,
+# several outputs at once, locks (issue 13: output paths)
+
+from fe_update.outputs import LOCK_SUFFIX, RunOutputs, check_output_file, end_run  # noqa: E402
+
+
+@pytest.mark.parametrize("case", ["folder", "below_a_file", "device", "input", "proc"])
+def test_an_output_file_that_cannot_be_one_is_refused_up_front(tmp_path, case):
+    wb = tmp_path / "field.xlsx"
+    wb.write_bytes(b"field data")
+    target = {"folder": tmp_path, "below_a_file": wb / "x.json", "device": Path("/dev/null"),
+              "input": wb, "proc": Path("/proc/fe-update.json")}[case]
+    expected = {"folder": "is a folder", "below_a_file": "is a file",
+                "device": "not a regular file", "input": "is the input",
+                "proc": "cannot write in /proc"}[case]
+    with pytest.raises(InputError, match=expected):
+        RunOutputs([wb]).file(target, "--json")
+    end_run()
+    assert wb.read_bytes() == b"field data"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["field.xlsx"]
+    assert Path("/dev/null").is_char_device()
+
+
+def test_a_folder_name_with_a_trailing_slash_is_not_an_output_file(tmp_path):
+    with pytest.raises(InputError, match="is a folder"):
+        check_output_file(f"{tmp_path}/new/")
+
+
+def test_folder_and_file_are_published_together(tmp_path):
+    out, js = tmp_path / "out", tmp_path / "sub" / "id.json"
+    outputs = RunOutputs()
+    outputs.folder(out)
+    outputs.file(js)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f".out{LOCK_SUFFIX}", "sub"]  # locks
+    with outputs.staged() as tmp:
+        (tmp["--out"] / "a.txt").write_text("a")
+        tmp["--json"].write_text("{}")
+        assert not out.exists() and not js.exists()
+    assert (out / "a.txt").read_text() == "a" and js.read_text() == "{}"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "sub"]
+    assert sorted(p.name for p in js.parent.iterdir()) == ["id.json"]  # lock file removed
+
+
+def test_a_failure_publishes_nothing_and_removes_the_folders_it_made(tmp_path):
+    js = tmp_path / "new" / "deeper" / "id.json"
+    old = tmp_path / "out"
+    _earlier_output(old)
+    outputs = RunOutputs()
+    outputs.folder(old)
+    outputs.file(js)
+    with pytest.raises(RuntimeError), outputs.staged() as tmp:
+        tmp["--json"].write_text("{}")
+        raise RuntimeError("the work failed")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+    assert sorted(p.name for p in old.iterdir()) == sorted([MARKER, "old.txt"])
+
+
+def test_a_rename_failing_half_way_puts_the_earlier_outputs_back(tmp_path, monkeypatch):
+    """All or nothing: the folder was already renamed when the file's rename fails."""
+    import fe_update.outputs as outputs_module
+
+    old, js = tmp_path / "out", tmp_path / "id.json"
+    _earlier_output(old)
+    js.write_text("old json")
+    outputs = RunOutputs()
+    outputs.folder(old)
+    outputs.file(js)
+    real = os.replace
+
+    def failing(src, dst):
+        if Path(dst) == js and ".tmp-" in str(src):
+            raise OSError(28, "No space left on device")
+        real(src, dst)
+
+    monkeypatch.setattr(outputs_module.os, "replace", failing)
+    with pytest.raises(OSError), outputs.staged() as tmp:
+        (tmp["--out"] / "new.txt").write_text("new")
+        tmp["--json"].write_text("new json")
+    assert sorted(p.name for p in old.iterdir()) == sorted([MARKER, "old.txt"])
+    assert js.read_text() == "old json"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["id.json", "out"]
+
+
+def test_outputs_inside_one_another_are_refused(tmp_path):
+    outputs = RunOutputs()
+    outputs.folder(tmp_path / "out")
+    with pytest.raises(InputError, match="lies inside"):
+        outputs.file(tmp_path / "out" / "id.json")
+    end_run()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_held_lock_stops_a_second_reservation(tmp_path):
+    """flock excludes a second open file description even in the same process, as it does
+    another process (the subprocess case is tests/hostile/test_signals.py)."""
+    from fe_update.outputs import _Lock
+
+    path = tmp_path / f".out{LOCK_SUFFIX}"
+    first = _Lock(path)
+    first.acquire("--out", Path("out"))
+    with pytest.raises(InputError, match=rf"another fe-update run \(process {os.getpid()}\)"):
+        _Lock(path).acquire("--out", Path("out"))
+    first.release()
+    assert not path.exists()
+    again = _Lock(path)
+    again.acquire("--out", Path("out"))  # free again after the release
+    again.release()
+
+
+def test_a_stale_lock_file_of_a_killed_run_does_not_block(tmp_path):
+    """A run killed by SIGKILL leaves its lock file, but the kernel dropped the lock."""
+    (tmp_path / f".out{LOCK_SUFFIX}").write_text("99999\n")
+    with staged_folder(tmp_path / "out") as tmp:
+        (tmp / "x").write_text("x")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_the_output_folder_is_readable_by_others_as_the_umask_says(tmp_path):
+    """mkdtemp makes 0700 folders; the published folder follows the umask instead."""
+    old_umask = os.umask(0o022)
+    try:
+        with staged_folder(tmp_path / "out") as tmp:
+            (tmp / "x").write_text("x")
+    finally:
+        os.umask(old_umask)
+    assert (tmp_path / "out").stat().st_mode & 0o777 == 0o755
+
+
+# ---------------------------------------------------------------------------- commands
+
+
+def _one_error_line(capsys) -> str:
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(err) == 1, err
+    assert "Traceback" not in err[0] and err[0].startswith("error: ")
+    return err[0]
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["modal", "models/example_bridge.toml", "--json", "{tmp}"], "--json"),
+    (["modal", "models/example_bridge.toml", "--json", "/dev/null"], "not a regular file"),
+    (["oma", "field_data/example_bridge.xlsx", "--plots", "{tmp}/a_file"], "--plots"),
+    (["oma", "field_data/example_bridge.xlsx", "--json", "{tmp}/a_file/x.json"], "is a file"),
+    (["identify", "field_data/example_bridge.xlsx", "--model", "models/example_bridge.toml",
+      "--out", "{tmp}/id", "--json", "{tmp}"], "--json"),
+    (["identify", "field_data/example_bridge.xlsx", "--model", "models/example_bridge.toml",
+      "--out", "{tmp}/id", "--json", "{tmp}/id/id.json"], "lies inside"),
+    (["simulate", "scenarios/yang_yau_sprung_mass.toml", "--out", "{tmp}/a_file"],
+     "existing file"),
+    (["daf", "studies/convergence_model2.toml", "--out", "/proc/x"], "cannot write in /proc"),
+    (["template", "{tmp}"], "expected a file name ending in .xlsx"),
+    (["template", "{tmp}/a_file/t.xlsx"], "is a file"),
+])
+def test_bad_output_paths_are_refused_before_any_work(argv, expected, tmp_path, capsys,
+                                                      monkeypatch):
+    monkeypatch.chdir(ROOT)
+    (tmp_path / "a_file").write_text("keep")
+    code = main([a.format(tmp=tmp_path) for a in argv])
+    assert code == 2
+    assert expected in _one_error_line(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+    assert (tmp_path / "a_file").read_text() == "keep"
+
+
+@pytest.mark.parametrize("argv", [
+    ["simulate"], ["daf", "x.toml"], ["update", "--modes", "four"], ["nonsense"],
+    ["identify", "wb.xlsx", "--model", "m.toml", "--out", "o", "--particles", "1e3"],
+])
+def test_command_line_errors_are_one_line_without_the_usage_block(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    line = _one_error_line(capsys)
+    assert "usage:" not in line and "--help" in line
+
+
+def test_update_model_command_line_errors_are_one_line(capsys):
+    from fe_update.cli.main_job import main as main_job
+
+    with pytest.raises(SystemExit) as exc:
+        main_job(["--particles", "many"])
+    assert exc.value.code == 2
+    assert "--particles" in _one_error_line(capsys)

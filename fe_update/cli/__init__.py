@@ -5,7 +5,9 @@ One module of this package per command (``modal``, ``workbook``, ``oma``, ``upda
 ``register(subparsers)``: it adds a parser and sets ``func`` to a callable ``run(args) -> int``
 that parses, calls one domain function and formats.
 Every :class:`~fe_update.errors.InputError` or :class:`~fe_update.errors.ModelError` is printed
-as one line on stderr and the exit code is 2, with no traceback.
+as one line on stderr and the exit code is 2, with no traceback; so is a command-line error
+(:class:`OneLineParser`: no usage block). SIGINT, SIGTERM and SIGHUP stop a command cleanly
+with exit code 128 + the signal number (:mod:`fe_update.cli.interrupt`).
 """
 
 from __future__ import annotations
@@ -29,8 +31,17 @@ SUBCOMMANDS = {
 }
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse whose errors are one line naming the option (no usage block), exit code 2.
+
+    Sub-parsers made by ``add_subparsers`` are of the same class."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="fe-update", description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="fe-update", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     for module_name in dict.fromkeys(SUBCOMMANDS.values()):  # each module registers once
         importlib.import_module(module_name).register(sub)
@@ -38,21 +49,43 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def run_guarded(func, args) -> int:
-    """Run a subcommand; user-facing errors become one line and exit code 2."""
-    try:
-        return int(func(args) or 0)
-    except (InputError, ModelError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    """Run a subcommand; user-facing errors become one line and exit code 2, a stopping
+    signal one line and 128 + its number (worker processes stopped, outputs released)."""
+    from fe_update import outputs
+    from fe_update.cli.interrupt import (
+        exit_code,
+        interrupted_message,
+        signals_stop_the_run,
+        stop_workers,
+    )
+
+    outputs.begin_run()
+    with signals_stop_the_run() as stop:
+        try:
+            try:
+                return int(func(args) or 0)
+            finally:
+                stop.finishing()  # a signal from here on would only break the clean-up
+        except (InputError, ModelError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt as exc:
+            stop_workers()
+            print(interrupted_message(exc, bool(outputs.published())), file=sys.stderr)
+            return exit_code(exc)
+        finally:
+            outputs.end_run()
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    return run_guarded(args.func, args)
+    """``fe-update``: parse ``argv`` and run the subcommand, all inside the guard (so that a
+    signal during the start-up is reported like one during the run)."""
+
+    def parse_and_run(_) -> int:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+
+    return run_guarded(parse_and_run, None)
 
 
 if __name__ == "__main__":

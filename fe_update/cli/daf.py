@@ -12,7 +12,7 @@ from fe_update.cli.progress import TerminalProgress
 from fe_update.daf.studies import run_study
 from fe_update.daf.study_file import load_study
 from fe_update.errors import InputError
-from fe_update.outputs import check_output_folder, staged_folder
+from fe_update.outputs import RunOutputs
 from fe_update.report.daf import write_report
 
 
@@ -37,13 +37,14 @@ def run(args) -> int:
         raise InputError(f"--samples {args.samples}: expected an integer >= 1")
     if args.jobs is not None and args.jobs < 1:
         raise InputError(f"--jobs {args.jobs}: expected an integer >= 1")
-    check_output_folder(args.out, [args.study])
+    outputs = RunOutputs([args.study])
+    outputs.folder(args.out)  # checked and locked before any work
     study = load_study(args.study, seed=args.seed, samples=args.samples, jobs=args.jobs)
     progress = TerminalProgress(quiet=args.quiet)
     result = run_study(study, progress=progress)
     progress.close()
-    with staged_folder(args.out, [args.study]) as tmp:
-        write_report(result, tmp)
+    with outputs.staged() as tmp:
+        write_report(result, tmp["--out"])
     out = Path(args.out).resolve()
     print(f"{study.study.type}: {len(result.table)} cells in {result.elapsed_s:.1f} s -> "
           f"{out / 'report.html'}")

@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-from pathlib import Path
 
 from fe_update.errors import InputError
 from fe_update.identify.workbook_runs import identify_options, identify_workbook_run, select_run
@@ -49,16 +47,9 @@ def _options(args):
                             args.prior_width, args.substeps)
 
 
-def _write_json(doc: dict, target: Path) -> None:
-    """``--json``: the report's JSON document, through a temporary file (replaced atomically)."""
-    tmp = target.with_name(f".{target.name}.tmp")
-    tmp.write_text(json.dumps(doc, indent=2), encoding="utf-8")
-    os.replace(tmp, target)
-
-
 def run(args: argparse.Namespace) -> int:
     from fe_update.model import load_model
-    from fe_update.outputs import check_output_folder, staged_folder
+    from fe_update.outputs import RunOutputs
     from fe_update.vbi.bridge import fe_bridge
     from fe_update.workbook import read_workbook
 
@@ -66,18 +57,20 @@ def run(args: argparse.Namespace) -> int:
     if not 1 <= args.modes <= 200:
         raise InputError(f"--modes = {args.modes}: expected 1..200")
     inputs = (args.workbook, args.model)
-    check_output_folder(args.out, inputs)
+    outputs = RunOutputs(inputs)  # checked and locked before any work
+    outputs.folder(args.out)
+    outputs.file(args.json, "--json")
     wb = read_workbook(args.workbook)
     select_run(wb, args.run)  # a bad --run fails before the FE work
     model = load_model(args.model)
     bridge = fe_bridge(model, args.modes)
     res = identify_workbook_run(wb, bridge, args.run, options, seed=args.seed,
                                 profile_interpolation=args.profile_interpolation)
-    with staged_folder(args.out, inputs) as tmp:
-        write_report(res, tmp)
-    out = Path(args.out)
-    if args.json:
-        _write_json(res.to_json(), Path(args.json))
+    with outputs.staged() as tmp:  # --out and --json together, all or nothing
+        write_report(res, tmp["--out"])
+        if args.json:
+            tmp["--json"].write_text(json.dumps(res.to_json(), indent=2), encoding="utf-8")
+    out = args.out
     print(f"identified {len(res.names)} parameters of the truck of run {res.run_id} "
           f"({options.n_particles} particles); report in {out}")
     for i, n in enumerate(res.names):

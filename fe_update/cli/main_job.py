@@ -26,9 +26,10 @@ IDENTIFY_MODES = 20
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from fe_update.cli import OneLineParser
     from fe_update.cli.update import add_arguments
 
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="update_model.py",
         description="Calibrate a bridge FE model from a field-test workbook, then identify "
                     "the test truck from its runs.")
@@ -112,5 +113,4 @@ def run(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     from fe_update.cli import run_guarded
 
-    args = build_parser().parse_args(argv)
-    return run_guarded(run, args)
+    return run_guarded(lambda _: run(build_parser().parse_args(argv)), None)

@@ -12,9 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
@@ -40,26 +37,15 @@ def read_sensor_positions(path: str) -> tuple[list[str], np.ndarray]:
     return ids, np.array([[s.x_m, s.y_m] for s in sensors], dtype=float).reshape(-1, 2)
 
 
-def _write_json_atomic(path: str, payload: dict) -> None:
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(payload, fh, indent=2)
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def run(args: argparse.Namespace) -> int:
     from fe_update.fe.modal import modal_analysis
     from fe_update.model import load_model
+    from fe_update.outputs import RunOutputs
 
     if args.modes < 1:
         raise InputError(f"--modes: {args.modes} is invalid; expected an integer >= 1")
+    outputs = RunOutputs([args.model, args.sensors])
+    outputs.file(args.json, "--json")  # checked and locked before any work
     model = load_model(args.model)
     sensor_ids, points = ([], None) if args.sensors is None else \
         read_sensor_positions(args.sensors)
@@ -81,5 +67,6 @@ def run(args: argparse.Namespace) -> int:
                    "descriptions": list(modes.descriptions), "sensor_ids": sensor_ids}
         if shapes is not None:
             payload["shapes"] = shapes.tolist()
-        _write_json_atomic(args.json, payload)
+        with outputs.staged() as tmp:
+            tmp["--json"].write_text(json.dumps(payload, indent=2), encoding="utf-8")
     return 0

@@ -4,18 +4,15 @@ Identifies modes from the workbook's ``ambient`` sheet (SSI-cov with automatic s
 FDD cross-check) and prints a table. With ``--model`` the FE modes of the model guide the
 frequency band and are paired with the identified ones by MAC at the sensors. ``--json``
 writes ``{"frequencies_hz", "damping_ratios", "sensor_ids", "shapes", ...}``; ``--plots``
-writes the stabilisation diagram and the singular-value plot. Outputs are written to
-temporary files first and moved into place only when complete.
+writes the stabilisation diagram and the singular-value plot into a folder of their own
+(replaced as a whole, like ``--out``). Both are checked before any work and written to
+temporary siblings first, then moved into place together only when complete.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import shutil
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
@@ -75,44 +72,18 @@ def _print_table(result, pairing) -> None:
         print(f"{i + 1:>4}  {f:>8.3f}  {100 * z:>6.2f}  {mpc:>5.3f}  {f_fdd:>8.3f}  {fe_txt}")
 
 
-def _publish(staging: Path, json_path: str | None, plots_dir: str | None) -> None:
-    """Move complete outputs from ``staging`` into place (rename; each file atomically)."""
-    if plots_dir is not None:
-        target = Path(plots_dir)
-        if not target.exists():
-            os.replace(staging / "plots", target)
-        else:
-            for item in (staging / "plots").iterdir():
-                os.replace(item, target / item.name)
-    if json_path is not None:
-        os.replace(staging / "modes.json", json_path)
-
-
-def _output_parent(json_path: str | None, plots_dir: str | None) -> Path:
-    """The existing folder that will hold the outputs (checked before any work is done)."""
-    for given in (json_path, plots_dir):
-        if given is not None and not Path(given).resolve().parent.is_dir():
-            raise InputError(f"output {given}: folder {Path(given).resolve().parent} does not "
-                             "exist; expected an existing folder")
-    return Path(plots_dir or json_path).resolve().parent
-
-
-def _staging_dir(json_path: str | None, plots_dir: str | None) -> Path:
-    """Temporary folder beside the outputs (same file system, so that rename is atomic)."""
-    return Path(tempfile.mkdtemp(dir=_output_parent(json_path, plots_dir),
-                                 prefix=".fe-update-oma."))
-
-
 def run(args: argparse.Namespace) -> int:
     from fe_update.oma.identify import identify_modes, lowest_modes
     from fe_update.oma.pairing import pair_modes
+    from fe_update.outputs import RunOutputs
     from fe_update.report.oma import write_plots
     from fe_update.workbook import read_workbook
 
     if args.modes is not None and args.modes < 1:
         raise InputError(f"--modes: {args.modes} is invalid; expected an integer >= 1")
-    if args.json is not None or args.plots is not None:
-        _output_parent(args.json, args.plots)
+    outputs = RunOutputs([args.workbook, args.model])  # checked and locked before any work
+    outputs.file(args.json, "--json")
+    outputs.folder(args.plots, "--plots")
     wb = read_workbook(args.workbook)
     if wb.ambient is None:
         raise InputError(f"{args.workbook}: sheet 'ambient' is missing; 'oma' needs an ambient "
@@ -141,15 +112,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.json is None and args.plots is None:
         return 0
-    staging = _staging_dir(args.json, args.plots)
-    try:
+    with outputs.staged() as tmp:
         if args.plots is not None:
-            (staging / "plots").mkdir()
-            write_plots(result, staging / "plots")
+            write_plots(result, tmp["--plots"])
         if args.json is not None:
-            with open(staging / "modes.json", "w", encoding="utf-8") as fh:
-                json.dump(_payload(result, pairing, fe), fh, indent=2)
-        _publish(staging, args.json, args.plots)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+            tmp["--json"].write_text(json.dumps(_payload(result, pairing, fe), indent=2),
+                                     encoding="utf-8")
     return 0

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from fe_update.errors import InputError
-from fe_update.outputs import check_output_folder, staged_folder
+from fe_update.outputs import RunOutputs
 from fe_update.scenario import prepare
 
 
@@ -51,11 +51,13 @@ def response_table(res, labels, stat: str = "mean") -> pd.DataFrame:
 def run(args) -> int:
     if args.samples is not None and args.samples < 1:
         raise InputError(f"--samples = {args.samples}: expected an integer >= 1")
-    check_output_folder(args.out, [args.scenario])
+    outputs = RunOutputs([args.scenario])
+    outputs.folder(args.out)  # checked and locked before any work
     setup = prepare(args.scenario, seed=args.seed, samples=args.samples)
     res = setup.stepper.simulate(record_vehicle=False)
     out = Path(args.out)
-    with staged_folder(out, [args.scenario]) as tmp:
+    with outputs.staged() as staged:
+        tmp = staged["--out"]
         response_table(res, setup.station_labels).to_csv(tmp / "response.csv", index=False)
         if res.disp_m.shape[0] > 1:
             response_table(res, setup.station_labels, "std").to_csv(

@@ -107,14 +107,14 @@ def calibrate_from_args(args):
     of ``fe-update update`` and ``update_model.py``. Returns (CalibrationResult, workbook,
     output folder)."""
     from fe_update.model import load_model
-    from fe_update.outputs import check_output_folder
+    from fe_update.outputs import RunOutputs
     from fe_update.updating.calibrate import update_bridge_model
     from fe_update.workbook import read_workbook
 
     _check_args(args)
     model = load_model(args.model)
     out = Path(args.out) if args.out else Path("reports") / model.name
-    check_output_folder(out, input_paths(args))
+    RunOutputs(input_paths(args)).folder(out)  # checked and locked before any work
     if model.update is None or not model.update.parameters:
         raise InputError(f"{args.model}: no [[update.parameters]] to calibrate; add at least "
                          "one (key, lower, upper)")
@@ -146,7 +146,8 @@ def run_update(argv: list[str] | None = None) -> int:
     """``fe-update update`` as a function; returns the exit code."""
     from fe_update.cli import run_guarded
 
-    parser = argparse.ArgumentParser(prog="update_model.py", description=__doc__.splitlines()[0])
+    from fe_update.cli import OneLineParser
+
+    parser = OneLineParser(prog="update_model.py", description=__doc__.splitlines()[0])
     add_arguments(parser)
-    args = parser.parse_args(argv)
-    return run_guarded(run, args)
+    return run_guarded(lambda _: run(parser.parse_args(argv)), None)

@@ -32,14 +32,19 @@ def register(subparsers) -> None:
 
 
 def run_template(args: argparse.Namespace) -> int:
+    from fe_update.outputs import RunOutputs
+
     out = Path(args.out)
     if out.suffix.lower() != ".xlsx":
         raise InputError(f"{out}: expected a file name ending in .xlsx")
-    if out.exists() and not args.force:
+    if out.exists() and not out.is_dir() and not args.force:
         raise InputError(f"{out}: already exists; pass --force to overwrite it")
-    if not out.parent.is_dir():
+    if not out.parent.is_dir() and not out.parent.is_file():
         raise InputError(f"{out}: folder {str(out.parent)!r} does not exist")
-    write_template(out)
+    outputs = RunOutputs()
+    outputs.file(out, "OUT.xlsx")  # a folder, a device, no writable parent: refused here
+    with outputs.staged() as tmp:
+        write_template(tmp["OUT.xlsx"])
     print(f"wrote blank field-test workbook {out}")
     return 0
 

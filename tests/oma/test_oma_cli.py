@@ -54,7 +54,7 @@ def test_cli_json_matches_truth(workbook, tmp_path, capsys):
     truth = _true_shapes()
     mac = (np.sum(shapes * truth, 1) ** 2) / (np.sum(shapes**2, 1) * np.sum(truth**2, 1))
     assert np.all(mac > 0.95)
-    pngs = sorted(p.name for p in plots.iterdir())
+    pngs = sorted(p.name for p in plots.glob("*.png"))
     assert pngs == ["singular_values.png", "stabilisation.png"]
     assert all((plots / n).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for n in pngs)
     assert not any(p.name.startswith(".fe-update-oma.") for p in tmp_path.iterdir())
@@ -76,7 +76,9 @@ def test_cli_bad_input_one_line_nothing_written(workbook, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: --modes")
     assert not out.exists()
-    missing = tmp_path / "nope" / "deeper" / "x.json"
-    assert main(["oma", str(path), "--json", str(missing)]) == 2
-    assert "does not exist" in capsys.readouterr().err
-    assert list(tmp_path.iterdir()) == []
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    below_a_file = blocker / "deeper" / "x.json"
+    assert main(["oma", str(path), "--json", str(below_a_file)]) == 2
+    assert "is a file" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == [blocker]
