@@ -45,7 +45,30 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     for module_name in dict.fromkeys(SUBCOMMANDS.values()):  # each module registers once
         importlib.import_module(module_name).register(sub)
+    for command in sub.choices.values():
+        add_budget_arguments(command)
     return parser
+
+
+def add_budget_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--max-memory-gb`` and ``--max-steps``: the work limits of the run
+    (:mod:`fe_update.budget`)."""
+    from fe_update import budget
+
+    g = parser.add_argument_group("work limits (a larger job is refused before it starts)")
+    g.add_argument("--max-memory-gb", type=float, default=None, metavar="GB",
+                   help=f"memory limit in GiB (default {budget.DEFAULT_MEMORY_BYTES / 2**30:g})")
+    g.add_argument("--max-steps", type=float, default=None, metavar="N",
+                   help=f"limit of time steps x batch members (default "
+                        f"{budget.DEFAULT_STEPS:.0e})")
+
+
+def run_with_limits(func, args) -> int:
+    """``func(args)`` under the work limits the command line gives."""
+    from fe_update import budget
+
+    with budget.limits(getattr(args, "max_memory_gb", None), getattr(args, "max_steps", None)):
+        return func(args)
 
 
 def run_guarded(func, args) -> int:
@@ -83,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def parse_and_run(_) -> int:
         args = build_parser().parse_args(argv)
-        return args.func(args)
+        return run_with_limits(args.func, args)
 
     return run_guarded(parse_and_run, None)
 

@@ -26,7 +26,7 @@ IDENTIFY_MODES = 20
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from fe_update.cli import OneLineParser
+    from fe_update.cli import OneLineParser, add_budget_arguments
     from fe_update.cli.update import add_arguments
 
     parser = OneLineParser(
@@ -41,6 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="particles of the identification filter (default 1000)")
     g.add_argument("--vehicle-model", type=int, default=1, choices=(1, 2, 3),
                    help="vehicle model identified (default 1: two lumped masses)")
+    add_budget_arguments(parser)
     return parser
 
 
@@ -111,6 +112,6 @@ def run(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from fe_update.cli import run_guarded
+    from fe_update.cli import run_guarded, run_with_limits
 
-    return run_guarded(lambda _: run(build_parser().parse_args(argv)), None)
+    return run_guarded(lambda _: run_with_limits(run, build_parser().parse_args(argv)), None)

@@ -146,8 +146,9 @@ def run_update(argv: list[str] | None = None) -> int:
     """``fe-update update`` as a function; returns the exit code."""
     from fe_update.cli import run_guarded
 
-    from fe_update.cli import OneLineParser
+    from fe_update.cli import OneLineParser, add_budget_arguments, run_with_limits
 
     parser = OneLineParser(prog="update_model.py", description=__doc__.splitlines()[0])
     add_arguments(parser)
-    return run_guarded(lambda _: run(parser.parse_args(argv)), None)
+    add_budget_arguments(parser)
+    return run_guarded(lambda _: run_with_limits(run, parser.parse_args(argv)), None)

@@ -13,9 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse.linalg as sla
 
+from fe_update.budget import require
 from fe_update.conventions import DOFS_PER_NODE, UX, UY, UZ
 from fe_update.errors import InputError, ModelError
 from fe_update.fe.bridge import BridgeFE, build_bridge
+from fe_update.fe.size import modal_estimate, reduced_dofs
 from fe_update.model import BridgeModel
 
 #: shift of the shift-invert eigen solve, (rad/s)²: ω = 1 rad/s below the spectrum
@@ -65,9 +67,14 @@ class BridgeModes:
 
 def modal_analysis(model: BridgeModel | BridgeFE, n_modes: int = 10) -> BridgeModes:
     """Build the bridge (unless a :class:`BridgeFE` is given) and compute its lowest modes."""
-    bridge = model if isinstance(model, BridgeFE) else build_bridge(model)
     if not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
         raise InputError(f"n_modes: {n_modes!r} is invalid; expected an integer >= 1")
+    if not isinstance(model, BridgeFE):  # refuse what cannot work before meshing it
+        if n_modes >= reduced_dofs(model) - 1:
+            raise InputError(f"n_modes: {n_modes} is too many for model {model.name!r} with "
+                             f"about {reduced_dofs(model)} DOFs")
+        require(modal_estimate(model, int(n_modes)))
+    bridge = model if isinstance(model, BridgeFE) else build_bridge(model)
     if n_modes >= bridge.n_dof - 1:
         raise InputError(f"n_modes: {n_modes} is too many for a model with {bridge.n_dof} DOFs")
     omega2, phi = _lowest_modes(bridge, int(n_modes))
@@ -115,6 +122,12 @@ def _shifted_inverse(bridge: BridgeFE, sigma: float) -> sla.LinearOperator:
 
 def _check_mechanism(bridge: BridgeFE, freqs: np.ndarray) -> None:
     n_zero = int(np.count_nonzero(freqs < MECHANISM_HZ))
+    if n_zero and bridge.model.geometry.girder_count == 1:
+        raise ModelError(
+            f"model {bridge.model.name!r}: geometry.girder_count = 1: a single girder rests on "
+            "one bearing per support line, so the bridge turns freely about the line through "
+            f"its bearings ({n_zero} zero-frequency mode(s): a mechanism); expected "
+            "girder_count >= 2 for a modal analysis")
     if n_zero:
         b = bridge.model.bearings
         raise ModelError(

@@ -3,31 +3,64 @@
 Every quantity is SI and the unit is in the key's name. Unknown keys, missing keys and values
 outside their physical range are refused. The models are frozen: a changed model is a new object
 (:func:`fe_update.model.with_values`).
+
+Types are strict: a number must be a finite TOML number (``inf`` and ``nan`` are refused), a
+count an integer, and ``true``/``false`` is never taken for a number. Upper limits keep a
+typo from starting work that cannot finish (a 1e5 m wide deck, a million elements per span);
+they are far beyond any real bridge, and the size of the mesh is checked again by the work
+budget (:mod:`fe_update.fe.size`) before meshing. The ranges are declared here only.
 """
 
 from __future__ import annotations
 
-from typing import Literal
+import re
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+#: longest span, m (the longest suspension span is under 2.1 km)
+MAX_SPAN_M = 5000.0
+#: most spans in one model
+MAX_SPANS = 100
+#: widest deck, m
+MAX_DECK_WIDTH_M = 200.0
+#: Young's modulus range, Pa (soft elastomers ... beyond diamond)
+E_RANGE_PA = (1e5, 1e13)
+#: largest density, kg/m3 (osmium is 22 590)
+MAX_DENSITY = 1e5
+#: largest section dimension (thickness, web width, depth), m
+MAX_SECTION_M = 50.0
+#: largest bearing stiffness, N/m (stiffer only makes the system ill-conditioned)
+MAX_BEARING_N_M = 1e16
+#: mesh divisions (the work budget bounds their product)
+MAX_ELEMENTS_PER_SPAN = 10_000
+MAX_ELEMENTS_PER_GIRDER_BAY = 1_000
+#: model names become file and folder names (``<name>.updated.toml``, ``reports/<name>``)
+NAME_PATTERN = re.compile(r"[^\x00-\x1f\x7f/\\]{1,100}")
+
+Modulus = Annotated[float, Field(ge=E_RANGE_PA[0], le=E_RANGE_PA[1])]
+Poisson = Annotated[float, Field(ge=0, lt=0.5)]
+Density = Annotated[float, Field(ge=0, le=MAX_DENSITY)]
+Section = Annotated[float, Field(gt=0, le=MAX_SECTION_M)]
+
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 class Geometry(_Strict):
-    spans_m: list[float] = Field(min_length=1)
-    deck_width_m: float = Field(gt=0)
-    girder_count: int = Field(ge=1)
-    girder_spacing_m: float = Field(ge=0)
-    cross_girders_at: list[float] = Field(default_factory=list)
+    spans_m: list[float] = Field(min_length=1, max_length=MAX_SPANS)
+    deck_width_m: float = Field(gt=0, le=MAX_DECK_WIDTH_M)
+    girder_count: int = Field(ge=1, le=100)
+    girder_spacing_m: float = Field(ge=0, le=MAX_DECK_WIDTH_M)
+    cross_girders_at: list[float] = Field(default_factory=list, max_length=100)
 
     @model_validator(mode="after")
     def _check(self) -> Geometry:
         for i, s in enumerate(self.spans_m):
-            if not s > 0:
-                raise ValueError(f"geometry.spans_m[{i}]: {s!r} must be > 0")
+            if not 0 < s <= MAX_SPAN_M:
+                raise ValueError(f"geometry.spans_m[{i}]: {s!r} must be > 0 and <= "
+                                 f"{MAX_SPAN_M:g} m")
         for i, f in enumerate(self.cross_girders_at):
             if not 0.0 <= f <= 1.0:
                 raise ValueError(f"geometry.cross_girders_at[{i}]: {f!r} must be a fraction in [0, 1]")
@@ -55,38 +88,38 @@ class Geometry(_Strict):
 
 
 class Deck(_Strict):
-    thickness_m: float = Field(gt=0)
-    E_Pa: float = Field(gt=0)
-    poisson: float = Field(ge=0, lt=0.5)
-    density_kg_m3: float = Field(ge=0)
-    added_mass_kg_m2: float = Field(default=0.0, ge=0)
+    thickness_m: Section
+    E_Pa: Modulus
+    poisson: Poisson
+    density_kg_m3: Density
+    added_mass_kg_m2: float = Field(default=0.0, ge=0, le=MAX_DENSITY)
 
 
 class Girder(_Strict):
-    web_width_m: float = Field(gt=0)
-    depth_below_deck_m: float = Field(gt=0)
-    E_Pa: float = Field(gt=0)
-    poisson: float = Field(ge=0, lt=0.5)
-    density_kg_m3: float = Field(ge=0)
+    web_width_m: Section
+    depth_below_deck_m: Section
+    E_Pa: Modulus
+    poisson: Poisson
+    density_kg_m3: Density
 
 
 class CrossGirder(_Strict):
-    web_width_m: float = Field(gt=0)
-    depth_below_deck_m: float = Field(gt=0)
-    E_Pa: float | None = Field(default=None, gt=0)
-    poisson: float | None = Field(default=None, ge=0, lt=0.5)
-    density_kg_m3: float | None = Field(default=None, ge=0)
+    web_width_m: Section
+    depth_below_deck_m: Section
+    E_Pa: Modulus | None = None
+    poisson: Poisson | None = None
+    density_kg_m3: Density | None = None
 
 
 class Bearings(_Strict):
-    vertical_N_m: float = Field(ge=0)
-    longitudinal_N_m: float = Field(ge=0)
-    transverse_N_m: float = Field(ge=0)
+    vertical_N_m: float = Field(ge=0, le=MAX_BEARING_N_M)
+    longitudinal_N_m: float = Field(ge=0, le=MAX_BEARING_N_M)
+    transverse_N_m: float = Field(ge=0, le=MAX_BEARING_N_M)
 
 
 class Mesh(_Strict):
-    elements_per_span: int = Field(ge=1)
-    elements_per_girder_bay: int = Field(ge=1)
+    elements_per_span: int = Field(ge=1, le=MAX_ELEMENTS_PER_SPAN)
+    elements_per_girder_bay: int = Field(ge=1, le=MAX_ELEMENTS_PER_GIRDER_BAY)
 
 
 class Damping(_Strict):
@@ -135,7 +168,7 @@ class Updated(_Strict):
 
 
 class BridgeModel(_Strict):
-    name: str = Field(min_length=1)
+    name: str
     geometry: Geometry
     deck: Deck
     girder: Girder
@@ -153,6 +186,19 @@ class BridgeModel(_Strict):
 
             for p in self.update.parameters:
                 check_numeric_key(self, p.key)
+            _check_update(self)
+        return self
+
+    @model_validator(mode="after")
+    def _check_name_and_mass(self) -> BridgeModel:
+        if not NAME_PATTERN.fullmatch(self.name) or self.name.strip(" .") == "":
+            raise ValueError(f"name: {self.name!r} is not usable as a file name; expected 1 "
+                             "to 100 characters without '/', '\\' or control characters "
+                             "(it names the output files)")
+        if total_mass_per_length(self) <= 0:
+            raise ValueError("the model has no mass: deck.density_kg_m3, "
+                             "deck.added_mass_kg_m2 and girder.density_kg_m3 are all 0; "
+                             "expected the densities of the materials (kg/m3)")
         return self
 
     @property
@@ -167,3 +213,44 @@ class BridgeModel(_Strict):
             "density_kg_m3": (cg.density_kg_m3 if cg.density_kg_m3 is not None
                               else self.girder.density_kg_m3),
         })
+
+
+def total_mass_per_length(model: BridgeModel) -> float:
+    """Deck and girder mass per metre of bridge, kg/m (cross girders left out)."""
+    g, d, gi = model.geometry, model.deck, model.girder
+    deck = (d.density_kg_m3 * d.thickness_m + d.added_mass_kg_m2) * g.deck_width_m
+    girders = gi.density_kg_m3 * gi.web_width_m * gi.depth_below_deck_m * g.girder_count
+    return deck + girders
+
+
+def _valid_in_section(model: BridgeModel, key: str, value: float) -> bool:
+    """Whether ``value`` is a valid value of the dotted ``key`` (its section re-validated)."""
+    from pydantic import ValidationError
+
+    section, field = key.split(".")
+    sub = getattr(model, section)
+    try:
+        type(sub).model_validate({**sub.model_dump(), field: float(value)})
+    except ValidationError:
+        return False
+    return True
+
+
+def _check_update(model: BridgeModel) -> None:
+    """Cross-field checks of ``[update]``: a seed numpy accepts, bounds that contain the
+    model's value and lie inside the key's physical range."""
+    from fe_update.model.access import get_value
+
+    if model.update.seed < 0:
+        raise ValueError(f"update.seed: {model.update.seed} is invalid; expected an integer "
+                         ">= 0")
+    for p in model.update.parameters:
+        value = get_value(model, p.key)
+        if not p.lower <= value <= p.upper:
+            raise ValueError(f"update.parameters key {p.key!r}: the model's value {value:g} "
+                             f"lies outside the bounds [{p.lower:g}, {p.upper:g}]; expected "
+                             "lower <= value <= upper")
+        for name, bound in (("lower", p.lower), ("upper", p.upper)):
+            if not _valid_in_section(model, p.key, bound):
+                raise ValueError(f"update.parameters key {p.key!r}: {name} {bound:g} is not a "
+                                 f"valid value of {p.key} (outside its physical range)")
