@@ -27,12 +27,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from fe_update.identify.vehicle_params import build_vehicles, nominal_vehicle  # noqa: E402
-from fe_update.model import load_model  # noqa: E402
-from fe_update.vbi.bridge import fe_bridge  # noqa: E402
-from fe_update.vbi.particles import ParticleBatch  # noqa: E402
-from fe_update.vbi.profile import measured_road  # noqa: E402
-from fe_update.vbi.solver import VBIStepper  # noqa: E402
+from fe_update.identify.vehicle_params import build_vehicles, nominal_vehicle
+from fe_update.model import load_model
+from fe_update.vbi.bridge import fe_bridge
+from fe_update.vbi.particles import ParticleBatch
+from fe_update.vbi.profile import measured_road
+from fe_update.vbi.solver import VBIStepper
 
 NAMES = ["front_sprung_mass_kg", "rear_sprung_mass_kg", "front_suspension_N_m",
          "rear_suspension_N_m", "front_suspension_damping_Ns_m", "rear_suspension_damping_Ns_m"]

@@ -110,7 +110,7 @@ def test_update_refuses_an_existing_file_as_out(tmp_path, capsys, monkeypatch):
 # ---------------------------------------------------------------------------- output files,
 # several outputs at once, locks (issue 13: output paths)
 
-from fe_update.outputs import LOCK_SUFFIX, RunOutputs, check_output_file, end_run  # noqa: E402
+from fe_update.outputs import LOCK_SUFFIX, RunOutputs, check_output_file, end_run
 
 
 @pytest.mark.parametrize("case", ["folder", "below_a_file", "device", "input", "proc"])

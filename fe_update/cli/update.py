@@ -144,9 +144,7 @@ def run(args) -> int:
 
 def run_update(argv: list[str] | None = None) -> int:
     """``fe-update update`` as a function; returns the exit code."""
-    from fe_update.cli import run_guarded
-
-    from fe_update.cli import OneLineParser, add_budget_arguments, run_with_limits
+    from fe_update.cli import OneLineParser, add_budget_arguments, run_guarded, run_with_limits
 
     parser = OneLineParser(prog="update_model.py", description=__doc__.splitlines()[0])
     add_arguments(parser)

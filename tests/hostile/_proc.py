@@ -169,6 +169,6 @@ def _leftover_shm(pid: int, grace_s: float = 5.0) -> list[str]:
 
 def run(args: list[str], cwd: Path = ROOT, timeout: float = 600.0) -> Outcome:
     """Run ``python args`` to its end."""
-    proc = subprocess.run([PYTHON, *args], cwd=cwd, env=_env(), capture_output=True,
+    proc = subprocess.run([PYTHON, *args], cwd=cwd, env=_env(), capture_output=True, check=False,
                           text=True, timeout=timeout)
     return Outcome(proc.returncode, proc.stdout, proc.stderr)

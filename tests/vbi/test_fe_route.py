@@ -27,6 +27,7 @@ def _model(**geometry):
     data = tomllib.loads((ROOT / "models" / "example_bridge.toml").read_text())
     data["geometry"].update(geometry)
     data["mesh"]["elements_per_span"] = 12
+    del data["update"]  # a VBI variant, not a model to calibrate (its bounds would not hold)
     return data
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fe_update.vbi import beam_bridge, build_road, iso8608_profiles, model1, model2, model3
-from fe_update.vbi.particles import ParticleBatch, VehicleModes, spd_solve
+from fe_update.vbi.particles import VehicleModes, spd_solve
 from fe_update.vbi.solver import VBIStepper
 
 M3_CORNERS = {"front_left": (350.0, 8e5, 6e3, 1.75e6), "front_right": (350.0, 9e5, 6e3, 1.75e6),
