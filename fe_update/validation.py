@@ -181,6 +181,9 @@ def error_line(source: str, exc: ValidationError, model: type[BaseModel] | None 
     if kind == "value_error":
         return f"{source}: {msg}" if loc == "" or msg.startswith(loc.split(".")[0]) else \
             f"{source}: {loc}: {msg}"
+    if isinstance(got, bool) and kind.endswith(("_type", "_parsing")):
+        return (f"{source}: key {loc!r} = {str(got).lower()}: a boolean is not a number; "
+                f"{msg.rstrip('.').replace('Input should be', 'expected')}")
     shown = "" if isinstance(got, dict) else f" = {got!r}"
     return f"{source}: key {loc!r}{shown}: {msg.rstrip('.')}"
 

@@ -60,7 +60,8 @@ stations_m = [12.5]
 
 
 @pytest.mark.parametrize("old, new, words", [
-    ("mass_kg = 5750.0", "mass_kg = true", ["vehicle.mass_kg", "True", "valid number"]),
+    ("mass_kg = 5750.0", "mass_kg = true", ["vehicle.mass_kg", "= true", "boolean is not a number",
+                                            "expected a valid number"]),
     ("mass_kg = 5750.0", 'mass_kg = "5750"', ["vehicle.mass_kg", "'5750'"]),
     ("EI_Nm2 = 8.323e9", "EI_Nm2 = inf", ["bridge.EI_Nm2", "finite"]),
     ("span_m = 25.0", "span_m = nan", ["bridge.span_m", "finite"]),
