@@ -1,7 +1,7 @@
 """``fe-update``: the command-line entry. Only this layer touches files and the terminal.
 
 One module of this package per command (``modal``, ``workbook``, ``oma``, ``update``,
-``simulate``, ``daf``, ``identify``; ``main_job`` is ``update_model.py``). Each defines
+``simulate``, ``daf``, ``identify``, ``export``; ``main_job`` is ``update_model.py``). Each defines
 ``register(subparsers)``: it adds a parser and sets ``func`` to a callable ``run(args) -> int``
 that parses, calls one domain function and formats.
 Every :class:`~fe_update.errors.InputError` or :class:`~fe_update.errors.ModelError` is printed
@@ -28,6 +28,7 @@ SUBCOMMANDS = {
     "simulate": "fe_update.cli.simulate",
     "daf": "fe_update.cli.daf",
     "identify": "fe_update.cli.identify",
+    "export": "fe_update.cli.export",
 }
 
 

@@ -1,4 +1,4 @@
-"""``fe-update oma WORKBOOK.xlsx [--model MODEL.toml] [--json OUT.json] [--plots DIR] [--modes N]``.
+"""``fe-update oma WORKBOOK.xlsx [--model M.toml] [--json OUT.json] [--plots DIR] [--report DIR]``.
 
 Identifies modes from the workbook's ``ambient`` sheet (SSI-cov with automatic selection,
 FDD cross-check) and prints a table. With ``--model`` the FE modes of the model guide the
@@ -31,7 +31,18 @@ def register(subparsers) -> None:
     p.add_argument("--plots", help="folder for stabilisation.png and singular_values.png")
     p.add_argument("--modes", type=int, default=None,
                    help="report at most the N lowest identified modes")
+    p.add_argument("--report", metavar="DIR", help="write the OMA report (report.html, "
+                   "report.xlsx, figures) into this folder")
     p.set_defaults(func=run)
+
+
+def _write_report(wb, result, pairing, fe, folder) -> None:
+    """``--report DIR``: the OMA report, written into the staged folder."""
+    from fe_update.report.oma import write_report
+
+    xy = {s.sensor_id: (s.x_m, s.y_m) for s in wb.sensors}
+    sensor_xy = np.array([xy[s] for s in result.sensor_ids], dtype=float)
+    write_report(result, sensor_xy, folder, pairing, fe)
 
 
 def _fe_modes(model_path: str, sensors, n_modes: int):
@@ -84,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
     outputs = RunOutputs([args.workbook, args.model])  # checked and locked before any work
     outputs.file(args.json, "--json")
     outputs.folder(args.plots, "--plots")
+    outputs.folder(args.report, "--report")
     wb = read_workbook(args.workbook)
     if wb.ambient is None:
         raise InputError(f"{args.workbook}: sheet 'ambient' is missing; 'oma' needs an ambient "
@@ -110,9 +122,11 @@ def run(args: argparse.Namespace) -> int:
         print("no FE partner (MAC < threshold): modes "
               + ", ".join(str(i + 1) for i in pairing.unpaired_measured))
 
-    if args.json is None and args.plots is None:
+    if args.json is None and args.plots is None and args.report is None:
         return 0
     with outputs.staged() as tmp:
+        if args.report is not None:
+            _write_report(wb, result, pairing, fe, tmp["--report"])
         if args.plots is not None:
             write_plots(result, tmp["--plots"])
         if args.json is not None:

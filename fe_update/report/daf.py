@@ -16,7 +16,8 @@ import pandas as pd
 from fe_update.daf.codes import CODE_SOURCES
 from fe_update.daf.result import BandPanel, ContourPanel, CurvePanel, HistogramPanel, StudyResult
 from fe_update.daf.statistics import DAF_PERCENTILE
-from fe_update.report import kit
+from fe_update.report import kit, numbers
+from fe_update.report.sentences import daf_summary
 
 _CODE_STYLE = {"AASHTO LRFD": ("tab:red", "--"), "OHBDC 1983": ("tab:purple", "-."),
                "IRC:6 RC": ("tab:green", ":"), "IRC:6 steel": ("tab:olive", ":")}
@@ -84,26 +85,33 @@ def render_png(panel) -> bytes:
 
 
 def _table(df: pd.DataFrame) -> str:
-    return kit.html_table(df, ".4g")
+    return kit.html_table(df)
 
 
 def _codes_table(value_header: str) -> pd.DataFrame:
     return pd.DataFrame({"code": list(CODE_SOURCES), value_header: list(CODE_SOURCES.values())})
 
 
-def _parameters_table(result: StudyResult, header: tuple = ()) -> pd.DataFrame:
+def _setting_text(name: str, value, page: bool) -> str:
+    """A study setting as text; on the page numbers follow the quantity rules."""
+    if page and isinstance(value, float):
+        return numbers.format_value(value, numbers.quantity_of(name.split()[-1]))
+    return str(value)
+
+
+def _parameters_table(result: StudyResult, header: tuple = (),
+                      page: bool = False) -> pd.DataFrame:
     """The study settings as text (``header``: leading ``(name, value)`` rows)."""
     names = [n for n, _ in header] + list(result.parameters)
-    values = [v for _, v in header] + [str(v) for v in result.parameters.values()]
+    values = [v for _, v in header] + [_setting_text(n, v, page)
+                                       for n, v in result.parameters.items()]
     return pd.DataFrame({"parameter": names, "value": values})
 
 
 def _body(result: StudyResult, images: dict[str, bytes]) -> list:
     Section = kit.Section
-    body = [kit.paragraph(f"Study type {result.study_type}; run time "
-                          f"{result.elapsed_s:.1f} s."),
-            Section("DAF definition", [kit.paragraph(result.definition, "def")]),
-            Section("Parameters", [_table(_parameters_table(result))])]
+    body = [Section("DAF definition", [kit.paragraph(result.definition, "def")]),
+            Section("Parameters", [_table(_parameters_table(result, page=True))])]
     if result.notes:
         body.append(Section("Notes", [kit.bullet_list(result.notes)]))
     if not result.acceptance.empty:
@@ -117,7 +125,8 @@ def _body(result: StudyResult, images: dict[str, bytes]) -> list:
 
 def build_html(result: StudyResult, images: dict[str, bytes]) -> str:
     """The self-contained HTML report (inline CSS, base64 PNGs)."""
-    return kit.page(result.title, _body(result, images))
+    return kit.page(result.title, _body(result, images), summary=daf_summary(result),
+                    toc=True)
 
 
 def _sheets(result: StudyResult) -> dict[str, pd.DataFrame]:

@@ -11,7 +11,9 @@ import numpy as np
 import pandas as pd
 
 from fe_update.identify.result import IdentificationResult
-from fe_update.report import kit
+from fe_update.report import kit, numbers
+from fe_update.report.kit import Block
+from fe_update.report.sentences import identification_summary, vehicle_parameter_name
 
 #: label of the time axis of every plot
 _TIME = "time since entry (s)"
@@ -31,7 +33,34 @@ def parameter_table(res: IdentificationResult, truth: dict | None = None) -> pd.
         rows.append(row)
     for n, v in res.fixed.items():
         rows.append({"parameter": n, "alias": "", "status": "fixed at nominal", "mean": v})
-    return pd.DataFrame(rows)
+    df = pd.DataFrame(rows)
+    df["unit"] = [(numbers.quantity_of(n) or numbers.RATIO).unit for n in df["parameter"]]
+    return df
+
+
+#: columns of the parameter table in the row's own quantity
+_PER_ROW = ("mean", "std", "ci95_low", "ci95_high", "prior_lower", "prior_upper", "truth")
+
+
+def parameter_block(res: IdentificationResult, truth: dict | None = None) -> Block:
+    """The parameter table with each row's quantity (masses, stiffnesses, dampers)."""
+    df = parameter_table(res, truth)
+    per_row = [numbers.quantity_of(n) or numbers.RATIO for n in df["parameter"]]
+    return Block(df, quantities={c: per_row for c in _PER_ROW if c in df})
+
+
+def _parameters_html(res: IdentificationResult, truth: dict | None) -> str:
+    df = parameter_table(res, truth)
+    per_row = [numbers.quantity_of(n) or numbers.RATIO for n in df["parameter"]]
+    cols = [c for c in ("alias", "status", *_PER_ROW[:4], "cov_pct", *_PER_ROW[4:],
+                        "error_pct") if c in df]
+    shown = pd.DataFrame({"parameter": [vehicle_parameter_name(n) for n in df["parameter"]],
+                          "unit": [q.page_unit for q in per_row], **{c: df[c] for c in cols}})
+    labels = {"ci95_low": "95 % low", "ci95_high": "95 % high", "cov_pct": "std / mean",
+              "prior_lower": "prior low", "prior_upper": "prior high", "error_pct": "error"}
+    return kit.html_table(Block(shown, labels=labels, quantities={
+        "parameter": None, "unit": None, "alias": None, "status": None,
+        **{c: per_row for c in _PER_ROW if c in df}}))
 
 
 def _plot_progressive(res: IdentificationResult) -> plt.Figure:
@@ -123,22 +152,40 @@ def _info_table(res: IdentificationResult) -> pd.DataFrame:
 
 def write_xlsx(res: IdentificationResult, path: Path, truth: dict | None = None) -> Path:
     """``report.xlsx``: parameters, progressive, axle_forces, acceleration, info."""
-    return kit.write_xlsx(path, {"parameters": parameter_table(res, truth),
+    return kit.write_xlsx(path, {"parameters": parameter_block(res, truth),
                                  **_history_tables(res), "info": _info_table(res)})
+
+
+_TITLES = {"ess.png": "Effective sample size"}
+_CAPTIONS = {
+    "progressive_estimates.png": "Posterior mean ± 2 std of each parameter as the truck "
+                                 "crosses (the filter's estimate after each record step).",
+    "ess.png": "Effective sample size of the particle filter; red: resampled after the step.",
+    "axle_forces.png": "Wheel-bridge interaction forces re-simulated with the posterior mean; "
+                       "dashed: static loads.",
+    "acceleration_fit.png": "Measured accelerations and the posterior-mean prediction per "
+                            "sensor.",
+}
 
 
 def render_html(res: IdentificationResult, pngs: dict[str, bytes],
                 truth: dict | None = None) -> str:
     """The report as one HTML string (``pngs``: plot file name -> PNG bytes)."""
-    table = kit.html_table(parameter_table(res, truth), ".5g", na_rep="")
-    fixed = ", ".join(f"{k} = {v:.4g}" for k, v in res.fixed.items()) or "none"
-    intro = kit.paragraph(f"Bootstrap particle filter, {res.n_particles} particles, "
-                          f"seed {res.seed}. Held at nominal values: {fixed}.")
-    figures = [kit.Section(name[:-4].replace("_", " "), [kit.figure_html(name, png)])
+    fixed = ", ".join(f"{vehicle_parameter_name(k)} = {numbers.format_value(v, numbers.quantity_of(k))}"
+                      f" {(numbers.quantity_of(k) or numbers.RATIO).page_unit}".rstrip()
+                      for k, v in res.fixed.items()) or "none"
+    method = kit.paragraph(f"Bootstrap particle filter, {res.n_particles} particles, seed "
+                           f"{res.seed}, then a least-squares refinement and importance "
+                           f"sampling. Held at nominal values: {fixed}.")
+    figures = [kit.Section(_TITLES.get(name, name[:-4].replace("_", " ").capitalize()),
+                           [kit.figure_html(name, png, _CAPTIONS.get(name))])
                for name, png in pngs.items()]
-    return kit.page(f"identification {res.run_id}", [intro, table, *figures],
+    body = [kit.Section("Parameters", [_parameters_html(res, truth), method]), *figures,
+            kit.Section("Run details", [kit.html_table(_info_table(res))])]
+    return kit.page(f"identification {res.run_id}", body,
                     heading=f"Vehicle identification, run {res.run_id}, "
-                            f"Model-{res.vehicle_model}")
+                            f"Model-{res.vehicle_model}",
+                    summary=identification_summary(res, truth), toc=True)
 
 
 def write_report(res: IdentificationResult, folder: Path, truth: dict | None = None) -> Path:

@@ -17,13 +17,18 @@ from __future__ import annotations
 import base64
 import html
 import io
+import math
 import os
+import re
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
+
+from fe_update.report import numbers
 
 #: the stylesheet of every report page (inline; the page loads nothing)
 CSS = """
@@ -38,6 +43,11 @@ th{background:#eef3f8} td:first-child,th:first-child{text-align:left}
 figure{margin:1em 0} figcaption{font-size:.85em;color:#555}
 img{max-width:100%} .note{font-size:.85em;color:#7a4b00}
 .def{background:#f6f6f6;padding:.6em;border-left:3px solid #888}
+.summary{background:#f3f7fb;border-left:4px solid #1f6fb5;padding:.4em 1em;margin:1em 0}
+.summary p{margin:.45em 0;font-size:1.02em}
+nav.toc{font-size:.9em;margin:1em 0 2em} nav.toc ol{margin:.2em 0;padding-left:1.6em}
+nav.toc a{color:#1f6fb5;text-decoration:none} td.text,th.text{text-align:left}
+table.wide{display:block;overflow-x:auto;max-width:100%}
 """
 
 
@@ -90,6 +100,31 @@ def finish_axes(ax, xlabel: str | None = None, ylabel: str | None = None,
         ax.legend(fontsize=legend)
 
 
+def _render_job(job) -> bytes:
+    make, args, dpi, tight = job
+    return figure_png(make(*args), dpi, tight)
+
+
+def render_figures(jobs: Mapping[str, tuple], workers: int | None = None) -> dict[str, bytes]:
+    """PNG bytes of many figures, drawn in parallel worker processes.
+
+    ``jobs``: name -> ``(make, args, dpi, tight_bbox)``, ``make(*args)`` returning a Figure
+    (module-level functions; the arguments are pickled, so keep them to result objects).
+    Figures are independent and Agg drawing is CPU-bound and single-threaded, so processes
+    (forked: no re-import) are what shortens the wall time; with one job, one core or no
+    ``fork`` the figures are drawn here, one after the other. The order of ``jobs`` is kept.
+    """
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    workers = workers or min(len(jobs), os.cpu_count() or 1)
+    if workers < 2 or "fork" not in mp.get_all_start_methods():
+        return {name: _render_job(job) for name, job in jobs.items()}
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
+        futures = {name: pool.submit(_render_job, job) for name, job in jobs.items()}
+        return {name: f.result() for name, f in futures.items()}
+
+
 def data_uri(png: bytes) -> str:
     """``data:image/png;base64,...`` of PNG bytes (the page stays one file)."""
     return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
@@ -106,11 +141,45 @@ def figure_html(name: str, png: bytes, caption: str | None = None) -> str:
 # --------------------------------------------------------------------------- HTML
 
 
-def html_table(df: pd.DataFrame, float_format: str = ".6g", index: bool = False,
-               na_rep: str = "nan") -> str:
-    """An HTML table of ``df`` (escaped), floats written with ``float_format``."""
-    return df.to_html(index=index, float_format=lambda v: format(v, float_format), border=0,
-                      na_rep=na_rep, escape=True)
+def html_table(df: pd.DataFrame | Block, float_format: str | None = None,
+               index: bool = False, na_rep: str = "") -> str:
+    """An HTML table (escaped). A :class:`Block` (or a frame without ``float_format``) is
+    written with its quantities' rules (:mod:`fe_update.report.numbers`): units in the
+    headers, digits per quantity; with ``float_format`` every float uses that format."""
+    block = df if isinstance(df, Block) else Block(df, index=index)
+    frame = block.frame
+    keys = list(frame.columns)
+    quantities = {k: block.quantity(k) for k in keys}
+    head = [f'<th class="text">{escape(frame.index.name or "")}</th>'] if block.index else []
+    for k in keys:
+        q = quantities[k]
+        label = block.labels.get(k, numbers.label_of(k) if q is not None else str(k))
+        shown = None if isinstance(q, (list, tuple)) else q
+        cls = ' class="text"' if q is None else ""
+        head.append(f"<th{cls}>{escape(numbers.header(label, shown))}</th>")
+    rows = []
+    for r, (name, values) in enumerate(frame.iterrows()):
+        cells = [f'<td class="text">{escape(name)}</td>'] if block.index else []
+        for k in keys:
+            q = quantities[k]
+            q = q[r] if isinstance(q, (list, tuple)) else q
+            text = _cell_text(values[k], q, float_format, na_rep)
+            cells.append(f'<td class="text">{escape(text)}</td>' if q is None
+                         else f"<td>{escape(text)}</td>")
+        rows.append("<tr>" + "".join(cells) + "</tr>")
+    wide = ' class="wide"' if len(keys) > 12 else ""
+    return (f"<table{wide}><thead><tr>{''.join(head)}</tr></thead><tbody>"
+            + "".join(rows) + "</tbody></table>")
+
+
+def _cell_text(v, q, float_format: str | None, na_rep: str) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return na_rep
+    if float_format is not None and isinstance(v, float):
+        return format(v, float_format)
+    if isinstance(v, (bool, np.bool_)):
+        return "yes" if v else "no"
+    return numbers.format_value(v, q)
 
 
 def paragraph(text: str, css_class: str | None = None) -> str:
@@ -125,26 +194,57 @@ def bullet_list(items: Iterable[str]) -> str:
 @dataclass(frozen=True)
 class Section:
     """A titled part of a page: ``<h{level}>title</h{level}>`` then ``parts`` (HTML strings)
-    and the ``subsections`` (one level deeper)."""
+    and the ``subsections`` (one level deeper). ``anchor`` is its id (default: from the
+    title), the target of the table of contents."""
 
     title: str
     parts: Sequence[str] = ()
     subsections: Sequence[Section] = ()
     level: int = 2
+    anchor: str | None = None
+
+    @property
+    def id(self) -> str:
+        return self.anchor or re.sub(r"[^a-z0-9]+", "-", self.title.lower()).strip("-")
 
     def render(self) -> list[str]:
-        out = [f"<h{self.level}>{escape(self.title)}</h{self.level}>", *self.parts]
+        h = self.level
+        out = [f'<h{h} id="{escape(self.id)}">{escape(self.title)}</h{h}>', *self.parts]
         for sub in self.subsections:
-            out += Section(sub.title, sub.parts, sub.subsections, self.level + 1).render()
+            out += Section(sub.title, sub.parts, sub.subsections, h + 1, sub.anchor).render()
         return out
 
 
-def page(title: str, body: Iterable[str | Section], heading: str | None = None) -> str:
+def summary_html(sentences: Sequence[str]) -> str:
+    """The summary box: plain sentences, one paragraph each."""
+    return '<div class="summary">' + "".join(f"<p>{escape(t)}</p>" for t in sentences) + \
+        "</div>"
+
+
+def toc_html(sections: Sequence[Section]) -> str:
+    """A table of contents of the sections (two levels)."""
+    def items(secs):
+        return "".join(f'<li><a href="#{escape(s.id)}">{escape(s.title)}</a>'
+                       + (f"<ol>{items(s.subsections)}</ol>" if s.subsections else "")
+                       + "</li>" for s in secs)
+
+    return f'<nav class="toc"><b>Contents</b><ol>{items(sections)}</ol></nav>'
+
+
+def page(title: str, body: Iterable[str | Section], heading: str | None = None,
+         summary: Sequence[str] | None = None, toc: bool = False) -> str:
     """The self-contained report page: ``<title>``, the inline :data:`CSS`, an ``<h1>``
-    (``heading``, default ``title``) and the body (HTML strings and sections, in order)."""
+    (``heading``, default ``title``), the ``summary`` sentences, a table of contents of the
+    body's sections (``toc``) and the body (HTML strings and sections, in order)."""
+    body = list(body)
     parts = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
+             "<meta name='viewport' content='width=device-width, initial-scale=1'>",
              f"<title>{escape(title)}</title><style>{CSS}</style></head><body>",
              f"<h1>{escape(heading if heading is not None else title)}</h1>"]
+    if summary:
+        parts.append(summary_html(summary))
+    if toc:
+        parts.append(toc_html([b for b in body if isinstance(b, Section)]))
     for item in body:
         parts += item.render() if isinstance(item, Section) else [item]
     parts.append("</body></html>")
@@ -162,11 +262,36 @@ def write_text(path: str | os.PathLike, text: str) -> Path:
 
 @dataclass(frozen=True)
 class Block:
-    """One table of a sheet, with an optional title in the row above its header."""
+    """One table: a frame, the title written above it in a sheet, and how its numbers are
+    written. ``quantities`` override :func:`~fe_update.report.numbers.quantity_of` per column
+    key (a sequence: one quantity per row, for tables whose rows are different quantities;
+    None: text); ``labels`` are the page's column names (the xlsx keeps the keys)."""
 
     frame: pd.DataFrame
     title: str | None = None
     index: bool = False
+    quantities: Mapping = field(default_factory=dict)
+    labels: Mapping[str, str] = field(default_factory=dict)
+
+    def quantity(self, key):
+        if key in self.quantities:
+            return self.quantities[key]
+        return numbers.quantity_of(key, self.frame[key].to_numpy())
+
+
+def _number_formats(ws, block: Block, first_row: int) -> None:
+    """Excel number formats per cell (the cell keeps the full-precision value)."""
+    offset = 1 + (1 if block.index else 0)
+    for j, key in enumerate(block.frame.columns):
+        q = block.quantity(key)
+        if q is None:
+            continue
+        values = block.frame[key].to_numpy()
+        for r, v in enumerate(values):
+            qr = q[r] if isinstance(q, (list, tuple)) else q
+            fmt = numbers.excel_format(v, qr)
+            if fmt is not None:
+                ws.cell(row=first_row + r, column=offset + j).number_format = fmt
 
 
 def _write_blocks(xl: pd.ExcelWriter, sheet: str, blocks: Sequence[Block]) -> None:
@@ -178,13 +303,14 @@ def _write_blocks(xl: pd.ExcelWriter, sheet: str, blocks: Sequence[Block]) -> No
                                                         header=False, startrow=row)
             row += 1
         b.frame.to_excel(xl, sheet_name=sheet, index=b.index, startrow=row)
+        _number_formats(xl.sheets[sheet], b, row + 2)
         row += len(b.frame) + 2
 
 
 def write_xlsx(path: str | os.PathLike,
                sheets: Mapping[str, pd.DataFrame | Block | Sequence[Block]]) -> Path:
     """Write an Excel workbook (openpyxl): each sheet a DataFrame (no index), a :class:`Block`
-    or several blocks stacked."""
+    or several blocks stacked; numbers get their quantity's Excel number format."""
     path = Path(path)
     with pd.ExcelWriter(path, engine="openpyxl") as xl:
         for name, content in sheets.items():

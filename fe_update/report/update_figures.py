@@ -8,7 +8,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from fe_update.report import kit
+from fe_update.report import deck3d, kit, numbers
 from fe_update.updating.calibrate import CalibrationResult
 from fe_update.updating.design import to_coded
 from fe_update.updating.objective import FrequencyObjective
@@ -21,7 +21,7 @@ def frequency_comparison(res: CalibrationResult) -> plt.Figure:
     c = res.calibration
     n = len(c.measured_hz)
     x = np.arange(n)
-    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(8, 6), sharex=True,
+    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, layout="constrained",
                                      gridspec_kw={"height_ratios": [3, 2]})
     w = 0.27
     for k, (label, values) in enumerate((("measured", c.measured_hz),
@@ -40,7 +40,6 @@ def frequency_comparison(res: CalibrationResult) -> plt.Figure:
                           zip(c.measured_index, c.measured_hz)])
     ax_err.legend(frameon=False)
     ax_err.grid(alpha=0.3)
-    fig.tight_layout()
     return fig
 
 
@@ -73,7 +72,7 @@ def mac_matrix(res: CalibrationResult) -> plt.Figure:
 
 def ga_convergence(res: CalibrationResult) -> plt.Figure:
     """Best and mean objective per generation for every RSM round (log scale)."""
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = plt.subplots(figsize=(8, 4.5), layout="constrained")
     cmap = plt.get_cmap("viridis")
     n = len(res.calibration.rounds)
     for r in res.calibration.rounds:
@@ -89,7 +88,6 @@ def ga_convergence(res: CalibrationResult) -> plt.Figure:
     ax.set_title("Genetic algorithm convergence")
     ax.grid(alpha=0.3, which="both")
     ax.legend(frameon=False, fontsize=7, ncols=2)
-    fig.tight_layout()
     return fig
 
 
@@ -117,7 +115,8 @@ def response_surfaces(res: CalibrationResult) -> plt.Figure:
         return _response_1d(res)
     ncol = min(3, len(pairs))
     nrow = int(np.ceil(len(pairs) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(5 * ncol, 4.3 * nrow), squeeze=False)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5 * ncol, 4.3 * nrow), squeeze=False,
+                             layout="constrained")
     for ax, (i, j) in zip(axes.ravel(), pairs):
         GI, GJ, Z, rnd = _objective_on_grid(res, i, j)
         cs = ax.contourf(GI, GJ, Z, levels=20, cmap="viridis_r")
@@ -133,7 +132,6 @@ def response_surfaces(res: CalibrationResult) -> plt.Figure:
         fig.colorbar(cs, ax=ax, label="log10 J")
     for ax in axes.ravel()[len(pairs):]:
         ax.set_visible(False)
-    fig.tight_layout()
     return fig
 
 
@@ -144,14 +142,13 @@ def _response_1d(res: CalibrationResult) -> plt.Figure:
     coded = to_coded(x[:, None], rnd.design.lower, rnd.design.upper)
     pred = np.column_stack([s.predict(coded) for s in rnd.surfaces])
     J = FrequencyObjective(c.measured_hz)(pred)
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = plt.subplots(figsize=(7, 4), layout="constrained")
     ax.semilogy(x, np.maximum(J, 1e-16), color=_COLORS["updated"])
     ax.axvline(c.updated[0], color="r", ls="--", label="optimum")
     ax.set_xlabel(c.keys[0])
     ax.set_ylabel("objective J (surrogate)")
     ax.set_title(f"Response surface objective, round {rnd.index + 1}")
     ax.legend(frameon=False)
-    fig.tight_layout()
     return fig
 
 
@@ -167,7 +164,8 @@ def mode_shapes(res: CalibrationResult) -> plt.Figure:
     n = len(c.measured_hz)
     ncol = min(2, n)
     nrow = int(np.ceil(n / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(6.5 * ncol, 3.2 * nrow), squeeze=False)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(6.5 * ncol, 3.2 * nrow), squeeze=False,
+                             layout="constrained")
     cmap = plt.get_cmap("tab10")
     for m, ax in enumerate(axes.ravel()[:n]):
         meas = c.measured_shapes[m]
@@ -191,10 +189,9 @@ def mode_shapes(res: CalibrationResult) -> plt.Figure:
     for ax in axes.ravel()[n:]:
         ax.set_visible(False)
     handles, labels = axes.ravel()[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncols=min(4, len(labels)), fontsize=7,
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(4, len(labels)), fontsize=7,
                frameon=False)
     fig.suptitle("Mode shapes at the sensors: measured (markers) vs updated FE (lines)")
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
     return fig
 
 
@@ -207,14 +204,58 @@ FIGURES = {
 }
 
 
-def render_png(fig: plt.Figure, dpi: int = 120) -> bytes:
-    """PNG bytes of a figure, cropped to its content; the figure is closed."""
-    return kit.figure_png(fig, dpi, tight_bbox=True)
+#: resolution of the report figures, dpi
+DPI = 110
 
 
-def all_figures(res: CalibrationResult) -> dict[str, bytes]:
-    """Every report figure as PNG bytes, by name."""
-    return {name: render_png(make(res)) for name, make in FIGURES.items()}
+def render_png(fig: plt.Figure, dpi: int = DPI) -> bytes:
+    """PNG bytes of a figure (its own layout, no second draw to crop it); the figure is
+    closed."""
+    return kit.figure_png(fig, dpi)
+
+
+def updated_modes(res: CalibrationResult):
+    """The calibrated model's FE modes on the whole mesh, and for each FE mode of the pairing
+    (``calibration.updated_fe_hz``) its index among them (matched by frequency: the same
+    model, so they agree to rounding)."""
+    from fe_update.fe import modal_analysis
+
+    c = res.calibration
+    modes = modal_analysis(res.updated_model, n_modes=res.n_fe_modes + 4)
+    index = np.array([int(np.argmin(np.abs(modes.frequencies_hz - f))) for f in c.updated_fe_hz])
+    return modes, index
+
+
+def deck_shapes(res: CalibrationResult, modes, index) -> dict[str, deck3d.DeckShape]:
+    """One 3-D deck shape per paired mode: the calibrated FE shape scaled to the measured
+    ordinates, which are the markers."""
+    c = res.calibration
+    xy = res.measured.sensor_xy
+    at_sensors = modes.vertical_at(xy)
+    out = {}
+    for m in range(len(c.measured_hz)):
+        k = index[c.updated_fe_index[m]]
+        f = numbers.format_value
+        title = (f"mode {c.measured_index[m] + 1}: measured {f(c.measured_hz[m], numbers.FREQUENCY)}"
+                 f" Hz, calibrated FE {f(modes.frequencies_hz[k], numbers.FREQUENCY)} Hz "
+                 f"({modes.descriptions[k]}), MAC {f(c.updated_mac[m], numbers.MAC)}")
+        out[f"mode_{c.measured_index[m] + 1}_3d"] = deck3d.fe_deck_shape(
+            title, modes.bridge.mesh, modes.shapes[k][modes.bridge.deck_uz], xy,
+            c.measured_shapes[m], at_sensors[k])
+    return out
+
+
+def figure_jobs(res: CalibrationResult, shapes: dict[str, deck3d.DeckShape]) -> dict:
+    """Every report figure as a :func:`~fe_update.report.kit.render_figures` job."""
+    jobs = {name: (make, (res,), DPI, False) for name, make in FIGURES.items()}
+    jobs.update({name: (deck3d.deck_figure, (s,), deck3d.DPI, False) for name, s in
+                 shapes.items()})
+    return jobs
+
+
+def all_figures(res: CalibrationResult, shapes: dict | None = None) -> dict[str, bytes]:
+    """Every report figure as PNG bytes, by name (drawn in parallel)."""
+    return kit.render_figures(figure_jobs(res, shapes or {}))
 
 
 def write_figures(pngs: dict[str, bytes], folder: str | Path) -> dict[str, Path]:

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from fe_update.report import kit
+from fe_update.report import kit, numbers
 from fe_update.report.kit import Block
 from fe_update.updating.calibrate import CalibrationResult
 
@@ -42,7 +42,21 @@ def summary_table(res: CalibrationResult) -> pd.DataFrame:
 
 
 def parameters_table(res: CalibrationResult) -> pd.DataFrame:
-    return pd.DataFrame(res.parameters)
+    """One row per updating parameter (natural SI units; ``unit`` names them)."""
+    df = pd.DataFrame(res.parameters)
+    df["unit"] = [(numbers.quantity_of(k) or numbers.RATIO).unit for k in df["key"]]
+    return df
+
+
+#: columns of the parameters table whose quantity is the row's parameter
+_PER_ROW = ("initial", "lower", "upper", "updated")
+
+
+def parameter_block(res: CalibrationResult, title: str | None = None) -> Block:
+    """The parameters table with each row's quantity (moduli, stiffnesses ...)."""
+    df = parameters_table(res)
+    per_row = [numbers.quantity_of(k) or numbers.RATIO for k in df["key"]]
+    return Block(df, title, quantities={c: per_row for c in _PER_ROW})
 
 
 def design_table(res: CalibrationResult) -> pd.DataFrame:
@@ -147,10 +161,16 @@ def report_tables(res: CalibrationResult) -> dict[str, pd.DataFrame]:
     }
 
 
+def mac_block(table: pd.DataFrame, title: str) -> Block:
+    return Block(table, title, index=True, quantities={c: numbers.MAC for c in table.columns})
+
+
 def write_xlsx(res: CalibrationResult, path: str | os.PathLike) -> Path:
-    """Write the Excel report. ``mac`` holds the updated MAC matrix and, below it, the initial."""
+    """Write the Excel report. ``mac`` holds the updated MAC matrix and, below it, the initial;
+    every number has its quantity's number format (full precision in the cell)."""
     tables = report_tables(res)
     sheets = {name: tables[name] for name in SHEETS if name != "mac"}
-    sheets["mac"] = [Block(tables["mac"], "updated model", index=True),
-                     Block(tables["mac_initial"], "initial model", index=True)]
+    sheets["parameters"] = parameter_block(res)
+    sheets["mac"] = [mac_block(tables["mac"], "updated model"),
+                     mac_block(tables["mac_initial"], "initial model")]
     return kit.write_xlsx(path, sheets)

@@ -23,9 +23,12 @@ def test_page_is_one_self_contained_file():
     png = kit.figure_png(fig, dpi=50)
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     text = kit.page("T <1>", [kit.Section("A & B", [kit.figure_html("f", png, "cap")],
-                                          [kit.Section("inner", ["<p>x</p>"])])])
-    assert "<title>T &lt;1&gt;</title>" in text and "<h2>A &amp; B</h2>" in text
-    assert "<h3>inner</h3>" in text and kit.CSS in text
+                                          [kit.Section("inner", ["<p>x</p>"])])],
+                    summary=["One sentence."], toc=True)
+    assert "<title>T &lt;1&gt;</title>" in text and '<h2 id="a-b">A &amp; B</h2>' in text
+    assert '<h3 id="inner">inner</h3>' in text and kit.CSS in text
+    assert text.index("One sentence.") < text.index("Contents") < text.index("<h2")
+    assert '<a href="#a-b">' in text and '<a href="#inner">' in text
     src = re.search(r'src="data:image/png;base64,([^"]+)"', text).group(1)
     assert base64.b64decode(src) == png
     assert "<script" not in text and "<link" not in text and "http" not in text

@@ -17,13 +17,13 @@ pytestmark = pytest.mark.slow
 def test_html_is_self_contained(update_result):
     """No external references: no http(s) src/href, no scripts or stylesheets links; every
     image is a base64 PNG data URI."""
-    _, paths = update_result
+    res, paths = update_result
     text = paths["html"].read_text(encoding="utf-8")
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", text, re.IGNORECASE)
     assert "<script" not in text.lower() and "<link" not in text.lower()
     assert "@import" not in text and "url(" not in text
     srcs = re.findall(r"""<img[^>]*\ssrc="([^"]+)\"""", text)
-    assert len(srcs) == 5
+    assert len(srcs) == 5 + len(res.calibration.measured_hz)  # 2-D figures + one 3-D per mode
     for src in srcs:
         assert src.startswith("data:image/png;base64,")
         assert base64.b64decode(src.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
@@ -75,3 +75,34 @@ def test_design_sheet_responses_are_the_tracked_fe_frequencies(update_result):
                                      if d.startswith(("vertical", "torsion"))]]
     for m in range(len(res.calibration.measured_hz)):
         assert np.min(np.abs(vertical - row[f"f{m + 1}_Hz"])) < 1e-9 * row[f"f{m + 1}_Hz"]
+
+
+def test_html_opens_with_summary_sentences_then_contents(update_result):
+    """The page starts with plain sentences built from the result (the paired-mode count in
+    words and the largest updated frequency error, 2 decimals), then a table of contents whose
+    links all resolve; every table header of the frequency table carries its unit."""
+    from fe_update.report.sentences import count_word
+
+    res, paths = update_result
+    text = paths["html"].read_text(encoding="utf-8")
+    c = res.calibration
+    err = f"{np.max(np.abs(c.updated_errors_pct)):.2f} %"
+    summary = text[text.index('<div class="summary">'):text.index("</div>")]
+    assert f"The {count_word(len(c.measured_hz))} paired modes now agree within {err}" in summary
+    assert text.index('class="summary"') < text.index('class="toc"') < text.index("<h2")
+    anchors = re.findall(r'href="#([^"]+)"', text)
+    assert anchors and all(f'id="{a}"' in text for a in anchors)
+    for head in ("measured (Hz)", "updated (Hz)", "updated error (%)"):
+        assert f"<th>{head}</th>" in text
+
+
+def test_paraview_files_hold_the_calibrated_modes(update_result):
+    """Reference: the calibration's own FE frequencies of the paired modes (its FE check run);
+    each appears among the exported modes' frequencies."""
+    import meshio
+
+    res, paths = update_result
+    freqs = [meshio.read(p).field_data["frequency_hz"][0] for k, p in paths.items()
+             if k.startswith("vtu:") and p.suffix == ".vtu"]
+    for f in res.calibration.updated_hz:
+        assert np.min(np.abs(np.array(freqs) - f)) < 1e-9 * f

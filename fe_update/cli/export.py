@@ -1,0 +1,39 @@
+"""``fe-update export MODEL.toml --vtu DIR [--modes N]``: the FE mesh and its modes for ParaView.
+
+Runs the modal analysis of the model and writes ``DIR/mode_XX.vtu`` (one file per mode: the
+mesh with the mode's ``displacement`` and ``rotation`` as point data, frequency as field data)
+and ``DIR/modes.pvd`` (the series), through a staged folder (all or nothing).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from fe_update.errors import InputError
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("export", help="write the FE mesh with its mode shapes as .vtu "
+                                             "files (ParaView)")
+    p.add_argument("model", metavar="MODEL.toml", help="bridge model file (TOML)")
+    p.add_argument("--vtu", required=True, metavar="DIR", help="output folder for the .vtu files")
+    p.add_argument("--modes", type=int, default=10, help="number of modes (default 10)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from fe_update.fe import modal_analysis
+    from fe_update.model import load_model
+    from fe_update.outputs import check_output_folder, staged_folder
+    from fe_update.report.vtu import write_vtu
+
+    if not 1 <= args.modes <= 200:
+        raise InputError(f"--modes {args.modes}: expected 1..200")
+    check_output_folder(args.vtu, [args.model], option="--vtu")
+    modes = modal_analysis(load_model(args.model), n_modes=args.modes)
+    with staged_folder(args.vtu, [args.model], option="--vtu") as tmp:
+        paths = write_vtu(modes, tmp)
+    print(f"wrote {len(paths) - 1} modes ({modes.frequencies_hz[0]:.4g} to "
+          f"{modes.frequencies_hz[-1]:.4g} Hz) of {modes.bridge.mesh.n_nodes} nodes to "
+          f"{args.vtu}/ (open modes.pvd in ParaView)")
+    return 0

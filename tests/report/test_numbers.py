@@ -1,0 +1,46 @@
+"""Numbers as an engineer writes them: digits per quantity, units in headers, Excel formats."""
+
+import openpyxl
+import pandas as pd
+import pytest
+
+from fe_update.report import kit, numbers
+from fe_update.report.numbers import FREQUENCY, MAC, MODULUS, PERCENT, STIFFNESS
+
+
+@pytest.mark.parametrize("value, q, text", [
+    (4.1634217, FREQUENCY, "4.163"), (12.34567, FREQUENCY, "12.35"), (0.8123456, FREQUENCY,
+                                                                      "0.8123"),
+    (0.000931906, PERCENT, "0.00"), (-12.0002, PERCENT, "-12.00"), (5.275, PERCENT, "5.28"),
+    (2.28812e10, MODULUS, "22.88"), (9.015e8, STIFFNESS, "901.5"), (0.999987, MAC, "1.000"),
+    (123456.7, FREQUENCY, "123 457"), (3.2e-7, FREQUENCY, "3.200 × 10⁻⁷"),
+])
+def test_digits_per_quantity(value, q, text):
+    """Reference: the numbers written by hand with the rule of the issue (frequencies and
+    moduli 4 significant digits, percentages 2 decimals; moduli in GPa, stiffness in MN/m)."""
+    assert numbers.format_value(value, q) == text
+
+
+@pytest.mark.parametrize("key, q", [("measured_Hz", FREQUENCY), ("updated_error_pct", PERCENT),
+                                    ("deck.E_Pa", MODULUS), ("bearings.vertical_N_m", STIFFNESS),
+                                    ("MAC updated", MAC), ("MAC3", MAC)])
+def test_quantity_from_the_key_convention(key, q):
+    assert numbers.quantity_of(key) == q
+
+
+def test_html_headers_carry_units_and_xlsx_keeps_full_precision(tmp_path):
+    """Headers show the unit on the page; the xlsx cell holds the exact float and the number
+    format gives the page's digits (reference: the values written and openpyxl's reading)."""
+    df = pd.DataFrame({"mode": [1, 2], "measured_Hz": [4.16342171, 12.3456789],
+                       "error_pct": [0.000931906, -12.0002], "deck.E_Pa": [2.28812345e10] * 2})
+    page = kit.html_table(df)
+    for head in ("<th>measured (Hz)</th>", "<th>error (%)</th>", "<th>deck.E (GPa)</th>"):
+        assert head in page
+    assert "<td>4.163</td>" in page and "<td>-12.00</td>" in page and "<td>22.88</td>" in page
+    path = kit.write_xlsx(tmp_path / "n.xlsx", {"t": df})
+    ws = openpyxl.load_workbook(path)["t"]
+    assert ws["B2"].value == 4.16342171 and ws["B2"].number_format == "0.000"
+    assert ws["B3"].number_format == "0.00"
+    assert ws["C2"].value == 0.000931906 and ws["C2"].number_format == "0.00"
+    assert ws["D2"].value == 2.28812345e10 and ws["D2"].number_format == "0.000E+00"
+    assert ws["A2"].number_format == "0"

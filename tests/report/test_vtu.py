@@ -1,0 +1,46 @@
+"""``fe-update export MODEL --vtu DIR``: the mesh and every mode as point data, read back."""
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import meshio
+import numpy as np
+
+from fe_update.cli import main
+from fe_update.fe import modal_analysis
+from fe_update.model import load_model
+
+ROOT = Path(__file__).resolve().parents[2]
+MODEL = ROOT / "models" / "example_bridge.toml"
+
+
+def test_export_reads_back_as_the_modal_analysis(tmp_path, capsys):
+    """Reference: an independent modal analysis of the same model file. Every .vtu read back
+    with meshio has the mesh's nodes, the deck's vertical ordinates of that mode (the deck
+    nodes' uz DOFs), girder nodes moving vertically with the deck node above (rigid links) and
+    the mode's frequency; modes.pvd lists the files in order."""
+    out = tmp_path / "vtu"
+    assert main(["export", str(MODEL), "--vtu", str(out), "--modes", "6"]) == 0
+    modes = modal_analysis(load_model(MODEL), n_modes=6)
+    bridge = modes.bridge
+    files = sorted(out.glob("mode_*.vtu"))
+    assert [f.name for f in files] == [f"mode_{k:02d}.vtu" for k in range(1, 7)]
+    deck = bridge.mesh.deck_grid.ravel()
+    for k, path in enumerate(files):
+        m = meshio.read(path)
+        np.testing.assert_allclose(m.points, bridge.mesh.nodes, rtol=0, atol=1e-12)
+        assert m.cells_dict["quad"].shape == bridge.mesh.shells.shape
+        u = m.point_data["displacement"]
+        uz_deck = modes.shapes[k][bridge.deck_uz].ravel()
+        np.testing.assert_allclose(u[deck, 2], uz_deck, rtol=1e-12, atol=1e-15)
+        slave, master = bridge.mesh.links[:, 0], bridge.mesh.links[:, 1]
+        np.testing.assert_allclose(u[slave, 2], u[master, 2], rtol=1e-9, atol=1e-12)
+        assert m.field_data["frequency_hz"][0] == modes.frequencies_hz[k]
+    entries = ET.parse(out / "modes.pvd").getroot().findall(".//DataSet")
+    assert [e.get("file") for e in entries] == [f.name for f in files]
+
+
+def test_export_bad_modes_is_one_line(tmp_path, capsys):
+    assert main(["export", str(MODEL), "--vtu", str(tmp_path / "v"), "--modes", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--modes" in err and not (tmp_path / "v").exists()
