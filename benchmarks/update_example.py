@@ -7,12 +7,23 @@ Prints the wall time of every stage (design FE runs, surface fits, validation ru
 check, reports) and, as the reference measured in the same run, the time of one FE modal
 analysis of the example model times the number of FE runs (the cost of a serial loop over
 the same runs). Target: < 60 s on 2 cores.
+
+Reports: the same calibration result is written twice, by today's report writer (3-D mode
+shapes, ParaView files, figures drawn in parallel) and, as the reference, by the writer before
+issue 15 (commit ``REFERENCE_COMMIT``: five 2-D figures drawn one after the other), run from
+that commit's sources in a subprocess on the pickled result. Wall and CPU time (the process
+and its workers) of both. Target: today's wall time no more than the reference's.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import pickle
+import resource
+import subprocess
 import sys
+import tarfile
 import tempfile
 import time
 from pathlib import Path
@@ -20,11 +31,62 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+#: the report writer before issue 15 (five 2-D figures, serial), the reference of the reports
+REFERENCE_COMMIT = "4a58de4"
+
+_REFERENCE_RUN = """
+import pickle, resource, sys, tempfile, time
+res = pickle.load(open(sys.argv[1], "rb"))
+from fe_update.report import write_update_outputs
+t0, c0 = time.perf_counter(), time.process_time()
+with tempfile.TemporaryDirectory() as tmp:
+    write_update_outputs(res, tmp)
+print(time.perf_counter() - t0, time.process_time() - c0)
+"""
+
+
+def _cpu_with_children() -> float:
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(
+        resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def time_reports(res) -> tuple[float, float]:
+    """Wall and CPU seconds (this process and its render workers) of today's reports."""
+    from fe_update.report import write_update_outputs
+
+    t0, c0 = time.perf_counter(), _cpu_with_children()
+    with tempfile.TemporaryDirectory() as tmp:
+        write_update_outputs(res, tmp)
+    return time.perf_counter() - t0, _cpu_with_children() - c0
+
+
+def time_reference_reports(res) -> tuple[float, float] | None:
+    """Wall and CPU seconds of the reports written by ``REFERENCE_COMMIT``'s sources (None
+    when that commit or git is not available)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        archive = tmp / "ref.tar"
+        r = subprocess.run(["git", "-C", str(ROOT), "archive", "-o", str(archive),
+                            REFERENCE_COMMIT, "fe_update"], capture_output=True, check=False)
+        if r.returncode:
+            return None
+        with tarfile.open(archive) as tar:
+            tar.extractall(tmp / "src", filter="data")
+        (tmp / "res.pkl").write_bytes(pickle.dumps(res))
+        env = dict(os.environ, PYTHONPATH=str(tmp / "src"), MPLBACKEND="Agg")
+        out = subprocess.run([sys.executable, "-c", _REFERENCE_RUN, str(tmp / "res.pkl")],
+                             cwd=tmp, env=env, capture_output=True, text=True, check=False)
+        if out.returncode:
+            print(f"reference reports failed: {out.stderr.strip().splitlines()[-1]}")
+            return None
+        wall, cpu = map(float, out.stdout.split()[-2:])
+        return wall, cpu
+
 
 def main(argv=None) -> int:
     from fe_update.fe import modal_analysis
     from fe_update.model import load_model
-    from fe_update.report import write_update_outputs
     from fe_update.updating.calibrate import update_bridge_model
     from fe_update.workbook import read_workbook
 
@@ -46,10 +108,8 @@ def main(argv=None) -> int:
     res = update_bridge_model(model, wb, workbook_name=args.workbook, source_model=args.model,
                               n_jobs=args.jobs, progress=False)
     t_update = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        write_update_outputs(res, tmp)
-    t_report = time.perf_counter() - t0
+    t_report, cpu_report = time_reports(res)
+    reference = time_reference_reports(res)
 
     c = res.calibration
     stages = {k: sum(r.timings_s[k] for r in c.rounds)
@@ -67,7 +127,11 @@ def main(argv=None) -> int:
         print(f"  {k:<24} {v:8.2f} s")
     other = t_update - sum(stages.values())
     print(f"  initial run, OMA, rest   {other:8.2f} s")
-    print(f"  reports (xlsx/html/png)  {t_report:8.2f} s")
+    print(f"  reports (xlsx/html/png/vtu, 3-D) {t_report:6.2f} s wall, {cpu_report:.2f} s CPU")
+    if reference is not None:
+        ok = "✔" if t_report <= reference[0] else "✘"
+        print(f"  reference: reports before issue 15 ({REFERENCE_COMMIT}, 2-D only, serial) "
+              f"{reference[0]:.2f} s wall, {reference[1]:.2f} s CPU  (target: no more) {ok}")
     total = t_read + t_update + t_report
     print(f"  total                    {total:8.2f} s   (target < 60 s on 2 cores)")
     print(f"reference: one FE modal analysis {t_one:.3f} s x {c.n_forward_runs} runs = "

@@ -8,6 +8,8 @@ need_apt=()
 for pkg in libblas3 liblapack3; do   # OpenSeesPy (the verification peer) links against them
   dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")
 done
+# headless Chromium opens every HTML report in the tests (tests/report/test_browser.py)
+dpkg -s chromium >/dev/null 2>&1 || need_apt+=(chromium)
 if [ ${#need_apt[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
   $SUDO apt-get update -qq

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from fe_update.cli.progress import TerminalProgress
 from fe_update.errors import InputError
 from fe_update.identify.workbook_runs import identify_options, identify_workbook_run, select_run
 from fe_update.report.identify import write_report
@@ -38,6 +39,7 @@ def register(subparsers) -> None:
     p.add_argument("--profile-interpolation", choices=("cubic", "linear"), default="cubic",
                    help="road between the profile sheet's survey points (default cubic)")
     p.add_argument("--json", default=None, metavar="OUT.json", help="also write the JSON here")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=run)
 
@@ -63,13 +65,19 @@ def run(args: argparse.Namespace) -> int:
     wb = read_workbook(args.workbook)
     select_run(wb, args.run)  # a bad --run fails before the FE work
     model = load_model(args.model)
+    progress = TerminalProgress(quiet=args.quiet)  # after the inputs are known to be good
+    progress.stage(f"FE modes of the bridge ({args.modes})")
     bridge = fe_bridge(model, args.modes)
+    progress.stage(f"identifying the truck ({options.n_particles} particles, "
+                   f"Model-{options.vehicle_model})")
     res = identify_workbook_run(wb, bridge, args.run, options, seed=args.seed,
                                 profile_interpolation=args.profile_interpolation)
+    progress.stage("writing the report")
     with outputs.staged() as tmp:  # --out and --json together, all or nothing
         write_report(res, tmp["--out"])
         if args.json:
             tmp["--json"].write_text(json.dumps(res.to_json(), indent=2), encoding="utf-8")
+    progress.close()
     out = args.out
     print(f"identified {len(res.names)} parameters of the truck of run {res.run_id} "
           f"({options.n_particles} particles); report in {out}")

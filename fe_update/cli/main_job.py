@@ -56,7 +56,10 @@ def identify_runs(workbook, model, args) -> list:
     options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles)
     seed = 0 if args.seed is None else int(args.seed)
     progress = TerminalProgress(quiet=args.no_progress)
-    return identify_all_runs(workbook, bridge, options, seed, progress)
+    runs = progress.sequence("runs", len(workbook.runs))
+    results = identify_all_runs(workbook, bridge, options, seed, runs)
+    runs.close()
+    return results
 
 
 def identification_summary(results) -> dict:

@@ -36,7 +36,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--jobs", type=int, default=-1,
                    help="parallel FE runs (joblib n_jobs; -1: all cores, default)")
     p.add_argument("--rounds", type=int, help="maximum sequential RSM rounds (default 5)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", "--no-progress", dest="no_progress", action="store_true",
+                   help="no progress display (stage names, bars and ETA on stderr)")
 
 
 def register(subparsers) -> None:

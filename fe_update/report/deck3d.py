@@ -72,13 +72,35 @@ def fe_deck_shape(title: str, mesh, uz_grid: np.ndarray, points_xy=None,
                      outline)
 
 
+def _on_sensor_grid(xy: np.ndarray, w: np.ndarray, refine: int = 4):
+    """Bilinear surface (x, y, W) through sensors that fill a rectangular grid, or None."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    xs, ys = np.unique(xy[:, 0]), np.unique(xy[:, 1])
+    if xs.size < 2 or ys.size < 2 or xs.size * ys.size != len(xy):
+        return None
+    grid = np.full((xs.size, ys.size), np.nan)
+    grid[np.searchsorted(xs, xy[:, 0]), np.searchsorted(ys, xy[:, 1])] = w
+    if np.isnan(grid).any():
+        return None
+    fx = np.linspace(xs[0], xs[-1], refine * (xs.size - 1) + 1)
+    fy = np.linspace(ys[0], ys[-1], refine * (ys.size - 1) + 1)
+    X, Y = np.meshgrid(fx, fy, indexing="ij")
+    W = RegularGridInterpolator((xs, ys), grid)(np.stack([X, Y], axis=-1))
+    return fx, fy, W
+
+
 def sensor_shape(title: str, sensor_xy: np.ndarray, ordinates: np.ndarray) -> DeckShape:
-    """A mode known at the sensors only (OMA): surface over their triangulation."""
+    """A mode known at the sensors only (OMA): a bilinear surface when the sensors fill a
+    rectangular grid, otherwise the surface over their triangulation."""
     xy = np.asarray(sensor_xy, float)
     w = np.asarray(ordinates, float)
     w = w / max(float(np.max(np.abs(w))), 1e-300)
     (x0, y0), (x1, y1) = xy.min(axis=0), xy.max(axis=0)
     outline = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    grid = _on_sensor_grid(xy, w)
+    if grid is not None:
+        return DeckShape(title, *grid, xy, w, outline)
     return DeckShape(title, xy[:, 0], xy[:, 1], w, xy, w, outline)
 
 

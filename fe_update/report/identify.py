@@ -13,7 +13,11 @@ import pandas as pd
 from fe_update.identify.result import IdentificationResult
 from fe_update.report import kit, numbers
 from fe_update.report.kit import Block
-from fe_update.report.sentences import identification_summary, vehicle_parameter_name
+from fe_update.report.sentences import (
+    identification_summary,
+    value_with_unit,
+    vehicle_parameter_name,
+)
 
 #: label of the time axis of every plot
 _TIME = "time since entry (s)"
@@ -171,8 +175,7 @@ _CAPTIONS = {
 def render_html(res: IdentificationResult, pngs: dict[str, bytes],
                 truth: dict | None = None) -> str:
     """The report as one HTML string (``pngs``: plot file name -> PNG bytes)."""
-    fixed = ", ".join(f"{vehicle_parameter_name(k)} = {numbers.format_value(v, numbers.quantity_of(k))}"
-                      f" {(numbers.quantity_of(k) or numbers.RATIO).page_unit}".rstrip()
+    fixed = ", ".join(f"{vehicle_parameter_name(k)} = {value_with_unit(v, numbers.quantity_of(k))}"
                       for k, v in res.fixed.items()) or "none"
     method = kit.paragraph(f"Bootstrap particle filter, {res.n_particles} particles, seed "
                            f"{res.seed}, then a least-squares refinement and importance "

@@ -55,8 +55,9 @@ def _stabilisation_figure(result: OMAResult) -> plt.Figure:
             label="pole of a selected mode")
     for k, f in enumerate(result.frequencies_hz):
         ax.axvline(f, color="tab:red", ls="--", lw=1, label="selected mode" if k == 0 else None)
-        ax.text(f, 1.01, f"{f:.2f}", transform=ax.get_xaxis_transform(), rotation=90,
-                ha="center", va="bottom", fontsize=8, color="tab:red")
+        ax.text(f, 1.01, numbers.format_value(f, numbers.FREQUENCY),
+                transform=ax.get_xaxis_transform(), rotation=90, ha="center", va="bottom",
+                fontsize=8, color="tab:red")
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("model order")
     ax.set_xlim(0, _freq_limit(result))

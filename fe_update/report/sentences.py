@@ -50,10 +50,11 @@ def _capital(text: str) -> str:
 
 
 def _change(row: dict) -> str:
-    name, ch = parameter_name(row["key"]), row["change_pct"]
+    """``lowered 12.00 %`` / ``raised 8.00 %`` / ``left unchanged``."""
+    ch = row["change_pct"]
     if abs(ch) < 0.005:
-        return f"{name} was left unchanged"
-    return f"{name} was {'raised' if ch > 0 else 'lowered'} {pct(abs(ch))}"
+        return "left unchanged"
+    return f"{'raised' if ch > 0 else 'lowered'} {pct(abs(ch))}"
 
 
 def parameter_sentence(rows: list[dict]) -> str:
@@ -62,15 +63,20 @@ def parameter_sentence(rows: list[dict]) -> str:
     weak = [r for r in rows if not r["identifiable"]]
     parts = []
     if ok:
-        parts.append(join_words([_change(r) for r in ok]))
+        parts.append(join_words([f"{parameter_name(r['key'])} was {_change(r)}" for r in ok]))
     if weak:
-        names = join_words([parameter_name(r["key"]) for r in weak])
+        names = join_words([f"{parameter_name(r['key'])} ({_change(r)})" for r in weak])
         std = max(r["linearised_std_pct"] for r in weak)
         verb = "is" if len(weak) == 1 else "are"
-        weak_changes = join_words([_change(r) for r in weak])
+        upto = "up to " if len(weak) > 1 else ""
         parts.append(f"{names} {verb} not identifiable from these modes (linearised std "
-                     f"up to {pct(std)}; {weak_changes})")
+                     f"{upto}{pct(std)})")
     return _capital("; ".join(parts)) + "."
+
+
+def _mac_phrase(mac_min: float) -> str:
+    text = numbers.format_value(mac_min, numbers.MAC)
+    return f"MAC {text} to three decimals" if text == "1.000" else f"MAC ≥ {text}"
 
 
 def update_summary(res) -> list[str]:
@@ -82,8 +88,8 @@ def update_summary(res) -> list[str]:
     before = float(np.max(np.abs(c.initial_errors_pct)))
     out = [parameter_sentence(res.parameters),
            (f"The {count_word(n)} paired modes now agree within {pct(after)} in frequency "
-            f"(before updating: within {pct(before)}), with MAC ≥ "
-            f"{numbers.format_value(np.min(c.updated_mac), numbers.MAC)}.")]
+            f"(before updating: within {pct(before)}), with "
+            f"{_mac_phrase(float(np.min(c.updated_mac)))}.")]
     rounds = len(c.rounds)
     if c.converged:
         out.append(f"The sequential response surfaces converged in {count_word(rounds)} "
@@ -105,7 +111,9 @@ def update_summary(res) -> list[str]:
 _TONNES = numbers.Quantity("kg", 3, shown_unit="t", scale=1e-3)
 
 
-def _value_with_unit(v: float, q: numbers.Quantity) -> str:
+def value_with_unit(v: float, q: numbers.Quantity | None) -> str:
+    """``v`` (SI) in the page's unit with it: ``0.3302 MN/m``."""
+    q = q or numbers.RATIO
     unit = q.page_unit
     return numbers.format_value(v, q) + (f" {unit}" if unit else "")
 
@@ -119,7 +127,7 @@ def _axle_sentence(res) -> str | None:
             i = res.names.index(name)
             total = res.mean[i] + res.fixed.get(f"{axle}_unsprung_mass_kg", 0.0)
             lead = f"{axle} axle carries" if not parts else f"its {axle} axle"
-            parts.append(f"{lead} {_value_with_unit(total, _TONNES)} ± "
+            parts.append(f"{lead} {value_with_unit(total, _TONNES)} ± "
                          f"{pct(100 * res.std[i] / total)}")
     if not parts:
         return None
@@ -136,7 +144,8 @@ def vehicle_parameter_name(name: str) -> str:
 
 
 def _other_parameters_sentence(res) -> str | None:
-    rows = [f"{vehicle_parameter_name(n)} {_value_with_unit(res.mean[i], numbers.quantity_of(n))} ± "
+    rows = [f"{vehicle_parameter_name(n)} "
+            f"{value_with_unit(res.mean[i], numbers.quantity_of(n))} ± "
             f"{pct(100 * res.std[i] / abs(res.mean[i]))}"
             for i, n in enumerate(res.names) if not n.endswith("sprung_mass_kg")]
     return _capital(join_words(rows)) + "." if rows else None
@@ -150,7 +159,8 @@ def identification_summary(res, truth: dict | None = None) -> list[str]:
     ratio = 100 * np.sqrt(np.mean(resid ** 2) / np.mean(res.measured_acc_m_s2 ** 2))
     out.append(f"Re-simulated with the posterior mean, the passage leaves a residual of "
                f"{pct(ratio)} of the measured acceleration RMS at the "
-               f"{count_word(len(res.sensor_ids))} sensor{'s' if len(res.sensor_ids) != 1 else ''}.")
+               f"{count_word(len(res.sensor_ids))} sensor"
+               f"{'s' if len(res.sensor_ids) != 1 else ''}.")
     out.append(f"The particle filter ({res.n_particles} particles) resampled at "
                f"{int(np.sum(res.resampled))} of {res.time_s.size} steps; the effective sample "
                f"size fell to {pct(100 * float(np.min(res.ess)) / res.n_particles)} of the "
@@ -233,7 +243,8 @@ def oma_summary(result, pairing=None, fe=None, channels: int | None = None) -> l
         if pairs:
             diffs = [100 * (f[m] / fe.frequencies_hz[j] - 1) for m, j, _ in pairs]
             out.append(f"{_capital(count_word(len(pairs)))} of the {count_word(n)} pair with an "
-                       f"FE mode (MAC ≥ {numbers.format_value(min(p[2] for p in pairs), numbers.MAC)}"
+                       f"FE mode (MAC ≥ "
+                       f"{numbers.format_value(min(p[2] for p in pairs), numbers.MAC)}"
                        f"); measured minus FE frequency {pct(min(diffs))} to {pct(max(diffs))}.")
         if pairing.unpaired_measured:
             lone = pairing.unpaired_measured

@@ -16,6 +16,11 @@ from fe_update.updating.objective import FrequencyObjective
 _COLORS = {"measured": "#222222", "initial": "#9aa5b1", "updated": "#1f6fb5"}
 
 
+def _hz(f: float) -> str:
+    """A frequency with the reports' 4 significant digits."""
+    return numbers.format_value(f, numbers.FREQUENCY)
+
+
 def frequency_comparison(res: CalibrationResult) -> plt.Figure:
     """Grouped bars: measured, initial and updated frequency of every paired mode."""
     c = res.calibration
@@ -36,7 +41,7 @@ def frequency_comparison(res: CalibrationResult) -> plt.Figure:
     ax_err.plot(x, c.initial_errors_pct, "o--", color=_COLORS["initial"], label="initial")
     ax_err.plot(x, c.updated_errors_pct, "s-", color=_COLORS["updated"], label="updated")
     ax_err.set_ylabel("FE − measured, %")
-    ax_err.set_xticks(x, [f"mode {i + 1}\n{f:.2f} Hz" for i, f in
+    ax_err.set_xticks(x, [f"mode {i + 1}\n{_hz(f)} Hz" for i, f in
                           zip(c.measured_index, c.measured_hz)])
     ax_err.legend(frameon=False)
     ax_err.grid(alpha=0.3)
@@ -48,9 +53,9 @@ def _heatmap(ax, mac: np.ndarray, fe_hz: np.ndarray, meas_hz: np.ndarray, title:
     for (i, j), v in np.ndenumerate(mac):
         ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=7,
                 color="white" if v > 0.6 else "black")
-    ax.set_xticks(range(len(fe_hz)), [f"{j + 1}\n{f:.2f}" for j, f in enumerate(fe_hz)],
+    ax.set_xticks(range(len(fe_hz)), [f"{j + 1}\n{_hz(f)}" for j, f in enumerate(fe_hz)],
                   fontsize=7)
-    ax.set_yticks(range(len(meas_hz)), [f"{i + 1}: {f:.2f} Hz" for i, f in enumerate(meas_hz)],
+    ax.set_yticks(range(len(meas_hz)), [f"{i + 1}: {_hz(f)} Hz" for i, f in enumerate(meas_hz)],
                   fontsize=8)
     ax.set_xlabel("FE vertical/torsion mode (number, Hz)")
     ax.set_ylabel("measured mode")
@@ -181,8 +186,8 @@ def mode_shapes(res: CalibrationResult) -> plt.Figure:
             ax.plot(xs, fe[sel][order] / scale, "-", color=cmap(k % 10), lw=1.2,
                     label=f"updated FE y = {y:g} m")
         ax.axhline(0, color="k", lw=0.5)
-        ax.set_title(f"mode {c.measured_index[m] + 1}: {c.measured_hz[m]:.3f} Hz measured, "
-                     f"{c.updated_hz[m]:.3f} Hz FE, MAC {c.updated_mac[m]:.3f}", fontsize=9)
+        ax.set_title(f"mode {c.measured_index[m] + 1}: {_hz(c.measured_hz[m])} Hz measured, "
+                     f"{_hz(c.updated_hz[m])} Hz FE, MAC {c.updated_mac[m]:.3f}", fontsize=9)
         ax.set_xlabel("x along the bridge, m")
         ax.set_ylabel("vertical ordinate (normalised)")
         ax.grid(alpha=0.3)
@@ -205,7 +210,7 @@ FIGURES = {
 
 
 #: resolution of the report figures, dpi
-DPI = 110
+DPI = 100
 
 
 def render_png(fig: plt.Figure, dpi: int = DPI) -> bytes:
@@ -236,7 +241,8 @@ def deck_shapes(res: CalibrationResult, modes, index) -> dict[str, deck3d.DeckSh
     for m in range(len(c.measured_hz)):
         k = index[c.updated_fe_index[m]]
         f = numbers.format_value
-        title = (f"mode {c.measured_index[m] + 1}: measured {f(c.measured_hz[m], numbers.FREQUENCY)}"
+        title = (f"mode {c.measured_index[m] + 1}: measured "
+                 f"{f(c.measured_hz[m], numbers.FREQUENCY)}"
                  f" Hz, calibrated FE {f(modes.frequencies_hz[k], numbers.FREQUENCY)} Hz "
                  f"({modes.descriptions[k]}), MAC {f(c.updated_mac[m], numbers.MAC)}")
         out[f"mode_{c.measured_index[m] + 1}_3d"] = deck3d.fe_deck_shape(

@@ -5,9 +5,9 @@ them as a series (the "time" of each entry is the mode number). Each file holds 
 (m), the deck shells as ``quad`` cells and the girders and cross girders as ``line`` cells,
 with point data ``displacement`` (n_nodes, 3) and ``rotation`` (n_nodes, 3) — the
 mass-normalised mode (m/sqrt(kg), rad/sqrt(kg)) on every node, rigid-link slaves included
-(u_full = T u) — and field data ``frequency_hz`` and ``mode`` (added to meshio's XML). Cell data ``part`` is 0 for the
-deck, 1 for girders, 2 for cross girders. ParaView's *Warp By Vector* on ``displacement``
-shows the deformed bridge.
+(u_full = T u) — and field data ``frequency_hz`` and ``mode`` (added to meshio's XML). Cell
+data ``part`` is 0 for the deck, 1 for girders, 2 for cross girders. ParaView's *Warp By
+Vector* on ``displacement`` shows the deformed bridge.
 """
 
 from __future__ import annotations
