@@ -30,20 +30,25 @@ __all__ = ["SHEETS", "all_figures", "render_html", "report_tables", "write_figur
 def write_update_outputs(res, folder: str | Path) -> dict[str, Path]:
     """Write ``<name>.updated.toml``, ``report.xlsx``, ``report.html``, ``figures/*.png`` and
     ``paraview/`` (the calibrated modes as .vtu) into ``folder`` (which must exist; the CLI
-    makes it a temporary folder)."""
+    makes it a temporary folder). Figures are drawn in worker processes while the modal
+    analysis of the calibrated model, the xlsx and the .vtu files are made here."""
     from fe_update.model import save_model
-    from fe_update.report.update_figures import deck_shapes, updated_modes
+    from fe_update.report.kit import FigureRenderer
+    from fe_update.report.update_figures import deck_jobs, deck_shapes, figure_jobs, updated_modes
     from fe_update.report.vtu import write_vtu
 
     folder = Path(folder)
     model_path = folder / f"{res.initial_model.name}.updated.toml"
-    save_model(res.updated_model, model_path)
-    modes, index = updated_modes(res)
-    pngs = all_figures(res, deck_shapes(res, modes, index))
-    vtu = write_vtu(modes, folder / "paraview")
-    paths = {"model": model_path, "xlsx": write_xlsx(res, folder / "report.xlsx"),
-             "html": write_html(res, pngs, folder / "report.html",
-                                [f"paraview/{p.name}" for p in vtu])}
+    with FigureRenderer() as figures:
+        figures.submit(figure_jobs(res))
+        modes, index = updated_modes(res)
+        figures.submit(deck_jobs(deck_shapes(res, modes, index)))
+        save_model(res.updated_model, model_path)
+        paths = {"model": model_path, "xlsx": write_xlsx(res, folder / "report.xlsx")}
+        vtu = write_vtu(modes, folder / "paraview")
+        pngs = figures.results()
+    paths["html"] = write_html(res, pngs, folder / "report.html",
+                               [f"paraview/{p.name}" for p in vtu])
     paths.update({f"figure:{k}": v for k, v in write_figures(pngs, folder / "figures").items()})
     paths.update({f"vtu:{p.name}": p for p in vtu})
     return paths

@@ -1,6 +1,6 @@
 """Open a report page in headless Chromium and check it the way a reader would see it.
 
-    python -m fe_update.report.browser REPORT.html [...]   # writes screenshot.png beside each
+    python -m fe_update.report.browser [--height PX] REPORT.html ...  # screenshot.png beside
 
 Chromium (Debian's ``chromium``, installed by ``tools/setup.sh``) is driven over the DevTools
 protocol on a pipe (``--remote-debugging-pipe``: JSON messages separated by NUL bytes on file
@@ -171,10 +171,11 @@ def _open_page(cdp: _Pipe, url: str) -> tuple[str, float]:
 
 
 def check_page(path: str | os.PathLike, screenshot: str | os.PathLike | None = None,
-               executable: str | None = None, timeout_s: float = 60.0) -> PageCheck:
+               executable: str | None = None, timeout_s: float = 60.0,
+               shot_height_px: int | None = None) -> PageCheck:
     """Load ``path`` in headless Chromium (fresh profile), collect what :class:`PageCheck`
-    holds and save a PNG screenshot of the first screen to ``screenshot`` (default:
-    ``screenshot.png`` beside the page)."""
+    holds and save a PNG screenshot to ``screenshot`` (default: ``screenshot.png`` beside the
+    page): the first screen, or the top ``shot_height_px`` of the page."""
     path = Path(path).resolve()
     executable = executable or find_chromium()
     if executable is None:
@@ -187,7 +188,11 @@ def check_page(path: str | os.PathLike, screenshot: str | os.PathLike | None = N
             session, load_s = _open_page(cdp, path.as_uri())
             state = json.loads(cdp.call("Runtime.evaluate", session, expression=_PAGE_STATE,
                                         returnByValue=True)["result"]["value"])
-            png = cdp.call("Page.captureScreenshot", session, format="png")["data"]
+            clip = {} if shot_height_px is None else {
+                "clip": {"x": 0, "y": 0, "width": VIEWPORT[0], "scale": 1,
+                         "height": min(shot_height_px, state["height"])},
+                "captureBeyondViewport": True}
+            png = cdp.call("Page.captureScreenshot", session, format="png", **clip)["data"]
             shot.write_bytes(base64.b64decode(png))
             cdp.call("Runtime.evaluate", session, expression="0")  # drain late events
         finally:
@@ -197,10 +202,15 @@ def check_page(path: str | os.PathLike, screenshot: str | os.PathLike | None = N
 
 
 def main(argv: list[str] | None = None) -> int:
-    pages = sys.argv[1:] if argv is None else argv
+    """``[--height PX] PAGE...``: check each page; the screenshot's height (default the
+    screen's)."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    height = None
+    if args[:1] == ["--height"]:
+        height, args = int(args[1]), args[2:]
     bad = 0
-    for page in pages:
-        c = check_page(page)
+    for page in args:
+        c = check_page(page, shot_height_px=height)
         problems = [f"{len(c.broken_images)} broken image(s)"] if c.broken_images else []
         problems += c.errors
         bad += bool(problems)

@@ -76,11 +76,13 @@ def _plot_progressive(res: IdentificationResult) -> plt.Figure:
         if i >= p:
             ax.axis("off")
             continue
-        m, s = res.history_mean[:, i], res.history_std[:, i]
+        q = numbers.quantity_of(res.names[i]) or numbers.RATIO
+        m, s = q.scale * res.history_mean[:, i], q.scale * res.history_std[:, i]
         ax.fill_between(res.time_s, m - 2 * s, m + 2 * s, color="C0", alpha=0.25,
-                        label="mean +- 2 std")
-        ax.plot(res.time_s, m, color="C0", label="posterior mean")
-        kit.finish_axes(ax, _TIME, title=f"{res.names[i]} ({res.aliases[i]})", title_size=9)
+                        label="mean ± 2 std")
+        ax.plot(res.time_s, m, color="C0", label="posterior mean (filter)")
+        title = numbers.header(f"{vehicle_parameter_name(res.names[i])} {res.aliases[i]}", q)
+        kit.finish_axes(ax, _TIME, title=title, title_size=9)
     axes.flat[0].legend(fontsize=7)
     fig.tight_layout()
     return fig

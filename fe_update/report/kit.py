@@ -23,6 +23,7 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Self
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -46,6 +47,7 @@ img{max-width:100%} .note{font-size:.85em;color:#7a4b00}
 .summary{background:#f3f7fb;border-left:4px solid #1f6fb5;padding:.4em 1em;margin:1em 0}
 .summary p{margin:.45em 0;font-size:1.02em}
 nav.toc{font-size:.9em;margin:1em 0 2em} nav.toc ol{margin:.2em 0;padding-left:1.6em}
+nav.toc>ol{columns:2;column-gap:3em} nav.toc li{break-inside:avoid}
 nav.toc a{color:#1f6fb5;text-decoration:none} td.text,th.text{text-align:left}
 table.wide{display:block;overflow-x:auto;max-width:100%}
 """
@@ -105,24 +107,53 @@ def _render_job(job) -> bytes:
     return figure_png(make(*args), dpi, tight)
 
 
-def render_figures(jobs: Mapping[str, tuple], workers: int | None = None) -> dict[str, bytes]:
-    """PNG bytes of many figures, drawn in parallel worker processes.
+class FigureRenderer:
+    """Figures drawn in worker processes while the caller goes on (tables, files).
 
-    ``jobs``: name -> ``(make, args, dpi, tight_bbox)``, ``make(*args)`` returning a Figure
-    (module-level functions; the arguments are pickled, so keep them to result objects).
-    Figures are independent and Agg drawing is CPU-bound and single-threaded, so processes
-    (forked: no re-import) are what shortens the wall time; with one job, one core or no
-    ``fork`` the figures are drawn here, one after the other. The order of ``jobs`` is kept.
+    ``submit(jobs)`` queues ``name -> (make, args, dpi, tight_bbox)`` jobs, ``make(*args)``
+    returning a Figure (module-level functions; the arguments are pickled, so keep them to
+    result objects); ``results()`` waits and returns ``name -> PNG bytes`` in submission
+    order. Agg drawing is CPU-bound and single-threaded, so forked processes (no re-import)
+    shorten the wall time; with one core, ``workers=1`` or no ``fork``, jobs are drawn at
+    ``results()``, one after the other. Use as a context manager.
     """
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
 
-    workers = workers or min(len(jobs), os.cpu_count() or 1)
-    if workers < 2 or "fork" not in mp.get_all_start_methods():
-        return {name: _render_job(job) for name, job in jobs.items()}
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork")) as pool:
-        futures = {name: pool.submit(_render_job, job) for name, job in jobs.items()}
-        return {name: f.result() for name, f in futures.items()}
+    def __init__(self, workers: int | None = None):
+        import multiprocessing as mp
+
+        self.workers = workers or os.cpu_count() or 1
+        self._jobs: dict[str, tuple] = {}
+        self._futures: dict = {}
+        self._pool = None
+        if self.workers > 1 and "fork" in mp.get_all_start_methods():
+            from concurrent.futures import ProcessPoolExecutor
+
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"))
+
+    def submit(self, jobs: Mapping[str, tuple]) -> None:
+        for name, job in jobs.items():
+            self._jobs[name] = job
+            if self._pool is not None:
+                self._futures[name] = self._pool.submit(_render_job, job)
+
+    def results(self) -> dict[str, bytes]:
+        if self._pool is None:
+            return {name: _render_job(job) for name, job in self._jobs.items()}
+        return {name: self._futures[name].result() for name in self._jobs}
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+
+
+def render_figures(jobs: Mapping[str, tuple], workers: int | None = None) -> dict[str, bytes]:
+    """PNG bytes of many figures, drawn in parallel (:class:`FigureRenderer`)."""
+    with FigureRenderer(workers or min(len(jobs), os.cpu_count() or 1)) as r:
+        r.submit(jobs)
+        return r.results()
 
 
 def data_uri(png: bytes) -> str:

@@ -96,7 +96,7 @@ def ga_convergence(res: CalibrationResult) -> plt.Figure:
     return fig
 
 
-def _objective_on_grid(res: CalibrationResult, i: int, j: int, n: int = 41):
+def _objective_on_grid(res: CalibrationResult, i: int, j: int, n: int = 31):
     """log10 J on an (n, n) grid of parameters i, j over the best round's domain."""
     c = res.calibration
     rnd = c.rounds[c.best_round]
@@ -251,17 +251,19 @@ def deck_shapes(res: CalibrationResult, modes, index) -> dict[str, deck3d.DeckSh
     return out
 
 
-def figure_jobs(res: CalibrationResult, shapes: dict[str, deck3d.DeckShape]) -> dict:
-    """Every report figure as a :func:`~fe_update.report.kit.render_figures` job."""
-    jobs = {name: (make, (res,), DPI, False) for name, make in FIGURES.items()}
-    jobs.update({name: (deck3d.deck_figure, (s,), deck3d.DPI, False) for name, s in
-                 shapes.items()})
-    return jobs
+def figure_jobs(res: CalibrationResult) -> dict:
+    """The 2-D report figures as :class:`~fe_update.report.kit.FigureRenderer` jobs."""
+    return {name: (make, (res,), DPI, False) for name, make in FIGURES.items()}
+
+
+def deck_jobs(shapes: dict[str, deck3d.DeckShape]) -> dict:
+    """The 3-D deck figures as :class:`~fe_update.report.kit.FigureRenderer` jobs."""
+    return {name: (deck3d.deck_figure, (s,), deck3d.DPI, False) for name, s in shapes.items()}
 
 
 def all_figures(res: CalibrationResult, shapes: dict | None = None) -> dict[str, bytes]:
     """Every report figure as PNG bytes, by name (drawn in parallel)."""
-    return kit.render_figures(figure_jobs(res, shapes or {}))
+    return kit.render_figures({**figure_jobs(res), **deck_jobs(shapes or {})})
 
 
 def write_figures(pngs: dict[str, bytes], folder: str | Path) -> dict[str, Path]:
