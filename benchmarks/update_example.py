@@ -12,7 +12,8 @@ Reports: the same calibration result is written twice, by today's report writer 
 shapes, ParaView files, figures drawn in parallel) and, as the reference, by the writer before
 issue 15 (commit ``REFERENCE_COMMIT``: five 2-D figures drawn one after the other), run from
 that commit's sources in a subprocess on the pickled result. Wall and CPU time (the process
-and its workers) of both. Target: today's wall time no more than the reference's.
+and its workers) of both, the best of ``REPEATS`` alternate runs each. Target: today's wall
+time no more than the reference's.
 """
 
 from __future__ import annotations
@@ -49,6 +50,22 @@ def _cpu_with_children() -> float:
     me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(
         resource.RUSAGE_CHILDREN)
     return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+#: each report writer runs this many times, alternately; the best wall and CPU time count
+#: (the machine is shared: the best run is the one least disturbed by other jobs)
+REPEATS = 3
+
+
+def best_report_times(res, repeats: int):
+    """(wall, CPU) of today's reports and of the reference (or None), best of ``repeats``
+    alternate runs each."""
+    ours, ref = [], []
+    for _ in range(repeats):
+        ours.append(time_reports(res))
+        ref.append(time_reference_reports(res))
+    best_ref = None if None in ref else (min(r[0] for r in ref), min(r[1] for r in ref))
+    return min(o[0] for o in ours), min(o[1] for o in ours), best_ref
 
 
 def time_reports(res) -> tuple[float, float]:
@@ -108,8 +125,7 @@ def main(argv=None) -> int:
     res = update_bridge_model(model, wb, workbook_name=args.workbook, source_model=args.model,
                               n_jobs=args.jobs, progress=False)
     t_update = time.perf_counter() - t0
-    t_report, cpu_report = time_reports(res)
-    reference = time_reference_reports(res)
+    t_report, cpu_report, reference = best_report_times(res, REPEATS)
 
     c = res.calibration
     stages = {k: sum(r.timings_s[k] for r in c.rounds)
@@ -127,7 +143,8 @@ def main(argv=None) -> int:
         print(f"  {k:<24} {v:8.2f} s")
     other = t_update - sum(stages.values())
     print(f"  initial run, OMA, rest   {other:8.2f} s")
-    print(f"  reports (xlsx/html/png/vtu, 3-D) {t_report:6.2f} s wall, {cpu_report:.2f} s CPU")
+    print(f"  reports (xlsx/html/png/vtu, 3-D) {t_report:6.2f} s wall, {cpu_report:.2f} s CPU "
+          f"(best of {REPEATS})")
     if reference is not None:
         ok = "✔" if t_report <= reference[0] else "✘"
         print(f"  reference: reports before issue 15 ({REFERENCE_COMMIT}, 2-D only, serial) "
