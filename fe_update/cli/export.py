@@ -24,15 +24,16 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from fe_update.fe import modal_analysis
     from fe_update.model import load_model
-    from fe_update.outputs import check_output_folder, staged_folder
+    from fe_update.outputs import RunOutputs
     from fe_update.report.vtu import write_vtu
 
     if not 1 <= args.modes <= 200:
         raise InputError(f"--modes {args.modes}: expected 1..200")
-    check_output_folder(args.vtu, [args.model], option="--vtu")
+    outputs = RunOutputs([args.model])  # checked and locked before any work
+    outputs.folder(args.vtu, "--vtu")
     modes = modal_analysis(load_model(args.model), n_modes=args.modes)
-    with staged_folder(args.vtu, [args.model], option="--vtu") as tmp:
-        paths = write_vtu(modes, tmp)
+    with outputs.staged() as tmp:
+        paths = write_vtu(modes, tmp["--vtu"])
     print(f"wrote {len(paths) - 1} modes ({modes.frequencies_hz[0]:.4g} to "
           f"{modes.frequencies_hz[-1]:.4g} Hz) of {modes.bridge.mesh.n_nodes} nodes to "
           f"{args.vtu}/ (open modes.pvd in ParaView)")
