@@ -107,6 +107,26 @@ def _render_job(job) -> bytes:
     return figure_png(make(*args), dpi, tight)
 
 
+def free_cores() -> int:
+    """Cores not already busy (``cpu_count`` minus the 1-minute load average, at least 1):
+    on a machine that other jobs keep busy, worker processes only add their start-up and
+    copy-on-write cost, so figures are then drawn here (as ``make -l`` does)."""
+    n = os.cpu_count() or 1
+    try:
+        busy = int(os.getloadavg()[0])
+    except OSError:
+        busy = 0
+    return max(1, min(n, n - busy))
+
+
+def _one_thread_per_worker() -> None:
+    """A drawing worker runs one BLAS thread: the workers are the parallelism, and idle BLAS
+    threads spinning in every forked worker would only take CPU from them."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+
+
 class FigureRenderer:
     """Figures drawn in worker processes while the caller goes on (tables, files).
 
@@ -114,21 +134,23 @@ class FigureRenderer:
     returning a Figure (module-level functions; the arguments are pickled, so keep them to
     result objects); ``results()`` waits and returns ``name -> PNG bytes`` in submission
     order. Agg drawing is CPU-bound and single-threaded, so forked processes (no re-import)
-    shorten the wall time; with one core, ``workers=1`` or no ``fork``, jobs are drawn at
-    ``results()``, one after the other. Use as a context manager.
+    shorten the wall time when cores are free (default: :func:`free_cores`); with one free
+    core, ``workers=1`` or no ``fork``, jobs are drawn at ``results()``, one after the
+    other. Use as a context manager.
     """
 
     def __init__(self, workers: int | None = None):
         import multiprocessing as mp
 
-        self.workers = workers or os.cpu_count() or 1
+        self.workers = workers or free_cores()
         self._jobs: dict[str, tuple] = {}
         self._futures: dict = {}
         self._pool = None
         if self.workers > 1 and "fork" in mp.get_all_start_methods():
             from concurrent.futures import ProcessPoolExecutor
 
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"))
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"),
+                                             initializer=_one_thread_per_worker)
 
     def submit(self, jobs: Mapping[str, tuple]) -> None:
         for name, job in jobs.items():
@@ -151,7 +173,7 @@ class FigureRenderer:
 
 def render_figures(jobs: Mapping[str, tuple], workers: int | None = None) -> dict[str, bytes]:
     """PNG bytes of many figures, drawn in parallel (:class:`FigureRenderer`)."""
-    with FigureRenderer(workers or min(len(jobs), os.cpu_count() or 1)) as r:
+    with FigureRenderer(workers or min(len(jobs), free_cores())) as r:
         r.submit(jobs)
         return r.results()
 

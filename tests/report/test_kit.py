@@ -75,3 +75,22 @@ def test_backend_chosen_once_and_plots_only_in_the_report_layer():
     plotting = [p.relative_to(ROOT).as_posix() for p in _python_files("fe_update")
                 if "report" not in p.relative_to(ROOT).parts and _imports_matplotlib(p)]
     assert plotting == []
+
+
+def _line_figure(n):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(2, 1.5))
+    ax.plot(np.arange(n), np.arange(n) ** 2)
+    return fig
+
+
+def test_figures_drawn_in_workers_equal_those_drawn_here():
+    """Reference: the same figures drawn in this process, one after the other (Agg output is
+    deterministic); names keep their order."""
+    jobs = {f"f{n}": (_line_figure, (n,), 50, False) for n in (3, 5, 8)}
+    with kit.FigureRenderer(workers=2) as r:
+        r.submit(jobs)
+        parallel = r.results()
+    assert list(parallel) == ["f3", "f5", "f8"]
+    assert parallel == kit.render_figures(jobs, workers=1)
