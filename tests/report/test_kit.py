@@ -23,9 +23,12 @@ def test_page_is_one_self_contained_file():
     png = kit.figure_png(fig, dpi=50)
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     text = kit.page("T <1>", [kit.Section("A & B", [kit.figure_html("f", png, "cap")],
-                                          [kit.Section("inner", ["<p>x</p>"])])])
-    assert "<title>T &lt;1&gt;</title>" in text and "<h2>A &amp; B</h2>" in text
-    assert "<h3>inner</h3>" in text and kit.CSS in text
+                                          [kit.Section("inner", ["<p>x</p>"])])],
+                    summary=["One sentence."], toc=True)
+    assert "<title>T &lt;1&gt;</title>" in text and '<h2 id="a-b">A &amp; B</h2>' in text
+    assert '<h3 id="inner">inner</h3>' in text and kit.CSS in text
+    assert text.index("One sentence.") < text.index("Contents") < text.index("<h2")
+    assert '<a href="#a-b">' in text and '<a href="#inner">' in text
     src = re.search(r'src="data:image/png;base64,([^"]+)"', text).group(1)
     assert base64.b64decode(src) == png
     assert "<script" not in text and "<link" not in text and "http" not in text
@@ -72,3 +75,22 @@ def test_backend_chosen_once_and_plots_only_in_the_report_layer():
     plotting = [p.relative_to(ROOT).as_posix() for p in _python_files("fe_update")
                 if "report" not in p.relative_to(ROOT).parts and _imports_matplotlib(p)]
     assert plotting == []
+
+
+def _line_figure(n):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(2, 1.5))
+    ax.plot(np.arange(n), np.arange(n) ** 2)
+    return fig
+
+
+def test_figures_drawn_in_workers_equal_those_drawn_here():
+    """Reference: the same figures drawn in this process, one after the other (Agg output is
+    deterministic); names keep their order."""
+    jobs = {f"f{n}": (_line_figure, (n,), 50, False) for n in (3, 5, 8)}
+    with kit.FigureRenderer(workers=2) as r:
+        r.submit(jobs)
+        parallel = r.results()
+    assert list(parallel) == ["f3", "f5", "f8"]
+    assert parallel == kit.render_figures(jobs, workers=1)
