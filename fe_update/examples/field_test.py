@@ -1,11 +1,12 @@
 """A synthetic field test of a "true" bridge, with the truth kept beside it.
 
 The true bridge is a model file with stated parameter changes (e.g. deck E -12 %, girder E
-+8 %). Its FE modes give:
++8 %). On a mesh twice as fine as the model file's, with all its modes below a cut-off, it
+gives:
 
-* the ambient record: random white-noise point loads on the deck, modal superposition with
-  the model's modal damping, sensor noise as a fraction of each channel's RMS
-  (:func:`fe_update.oma.synthetic.simulate_ambient`);
+* the ambient record: traffic crossing the deck, measured through a data logger (gain errors,
+  anti-alias filter, noise): :mod:`fe_update.examples.ambient`, independent of the model the
+  updating starts from;
 * the ``modes`` sheet: the modes a vertical sensor array can see, "identified elsewhere";
 * truck runs: passages of a true truck over a true road profile, simulated with the VBI
   solver on the true bridge (:mod:`fe_update.identify.synthetic`), and the surveyed
@@ -22,9 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fe_update.fe import modal_analysis
+from fe_update.examples.ambient import AmbientSpec, simulate_traffic_ambient
 from fe_update.model import BridgeModel, get_value, with_values
-from fe_update.oma.synthetic import modal_forces_from_deck_loads, simulate_ambient
 from fe_update.workbook import FieldWorkbook, MeasuredModes, Record, Sensor, TestInfo
 
 #: mode families a vertical accelerometer array sees (the others move the deck in its plane)
@@ -37,15 +37,15 @@ class ExampleSpec:
 
     ``changes`` are multiplicative factors on dotted model keys (true = nominal x factor).
     Sensors sit on every girder line at the span fractions ``sensor_fractions`` of each span.
+    ``ambient`` defines the independent ambient record (its rate, length and noise are the
+    record's; ``fs_hz`` and ``noise_ratio`` here are those of the truck runs).
     """
 
     changes: dict[str, float]
     fs_hz: float = 100.0
-    duration_s: float = 300.0
     noise_ratio: float = 0.05
-    n_fe_modes: int = 12
     n_sheet_modes: int = 8
-    n_load_points: int = 40
+    ambient: AmbientSpec = AmbientSpec()
     sensor_fractions: tuple[float, ...] = (0.25, 0.5, 0.75)
     date: str = "2026-11-12"
     seed: int = 20261112
@@ -70,29 +70,20 @@ def true_model(model: BridgeModel, changes: dict[str, float]) -> BridgeModel:
     return with_values(model, {k: get_value(model, k) * f for k, f in changes.items()})
 
 
-def _random_deck_points(model: BridgeModel, n: int, rng: np.random.Generator) -> np.ndarray:
-    half = 0.5 * model.geometry.deck_width_m * 0.95
-    x = rng.uniform(0.02, 0.98, n) * model.geometry.total_length_m
-    y = rng.uniform(-half, half, n)
-    return np.column_stack([x, y])
+#: the ambient record's own random stream (spawned from the example's seed), so that the
+#: ambient record and the truck runs do not depend on each other's random draws
+AMBIENT_STREAM = 1
 
 
-def make_ambient(true: BridgeModel, sensors, spec: ExampleSpec, rng: np.random.Generator):
-    """Ambient record of the true bridge and its modes. Returns (Record, BridgeModes)."""
-    modes = modal_analysis(true, spec.n_fe_modes)
+def make_ambient(true: BridgeModel, sensors, spec: ExampleSpec):
+    """Ambient record of the true bridge. Returns (Record, AmbientTruth)."""
+    rng = np.random.default_rng([spec.seed, AMBIENT_STREAM])
     xy = np.array([[s.x_m, s.y_m] for s in sensors])
-    shapes = modes.vertical_at(xy)                                 # (n_modes, n_sensors)
-    loads = modes.vertical_at(_random_deck_points(true, spec.n_load_points, rng))
-    n_samples = round(spec.duration_s * spec.fs_hz)
-    forces = modal_forces_from_deck_loads(loads, n_samples, rng, load_std=1.0e3)
-    zeta = np.full(modes.n_modes, true.damping.ratio)
-    time_s, acc = simulate_ambient(modes.frequencies_hz, zeta, shapes, spec.duration_s,
-                                   spec.fs_hz, rng, noise_ratio=spec.noise_ratio,
-                                   modal_forces=forces)
+    time_s, acc, truth = simulate_traffic_ambient(true, xy, spec.ambient, rng)
     record = Record(sheet="ambient", time_s=time_s, data=acc,
                     sensor_ids=tuple(s.sensor_id for s in sensors),
-                    sampling_rate_hz=spec.fs_hz)
-    return record, modes, shapes
+                    sampling_rate_hz=spec.ambient.fs_hz)
+    return record, truth
 
 
 def visible_modes(modes, shapes: np.ndarray, n: int) -> np.ndarray:
@@ -123,11 +114,12 @@ def make_field_test(model: BridgeModel, spec: ExampleSpec, run_maker=None):
     rng = np.random.default_rng(spec.seed)
     true = true_model(model, spec.changes)
     sensors = sensor_layout(model, spec.sensor_fractions)
-    ambient, modes, shapes = make_ambient(true, sensors, spec, rng)
+    ambient, amb = make_ambient(true, sensors, spec)
+    modes, shapes = amb.modes, amb.shapes_at_sensors
     vis = visible_modes(modes, shapes, spec.n_sheet_modes)
     sheet_modes = MeasuredModes(
         frequencies_hz=np.round(modes.frequencies_hz[vis], 4),
-        damping_ratios=np.full(vis.size, true.damping.ratio),
+        damping_ratios=np.round(amb.damping_ratios[vis], 5),
         shapes=np.round(_unit_max(shapes[vis]), 5),
         sensor_ids=tuple(s.sensor_id for s in sensors),
         mode_numbers=tuple(range(1, vis.size + 1)),
@@ -150,14 +142,16 @@ def make_field_test(model: BridgeModel, spec: ExampleSpec, run_maker=None):
             "frequencies_hz": modes.frequencies_hz.tolist(),
             "descriptions": list(modes.descriptions),
             "damping_ratio": true.damping.ratio,
+            "damping_ratios": amb.damping_ratios.tolist(),
             "sensor_ids": [s.sensor_id for s in sensors],
             "shapes_at_sensors": shapes.tolist(),
             "visible_indices": vis.tolist(),
         },
-        "ambient": {"fs_hz": spec.fs_hz, "duration_s": spec.duration_s,
-                    "noise_ratio": spec.noise_ratio, "n_load_points": spec.n_load_points,
-                    "seed": spec.seed},
-        "modes_sheet": "true FE modes of the classes vertical sensors see, unit-max shapes",
+        "ambient": {"fs_hz": spec.ambient.fs_hz, "duration_s": spec.ambient.duration_s,
+                    "noise_ratio": spec.ambient.noise_ratio, "seed": [spec.seed, AMBIENT_STREAM],
+                    **amb.to_json()},
+        "modes_sheet": "true modes (finer mesh) of the classes vertical sensors see, unit-max "
+                       "shapes",
     }
     if truth_runs is not None:
         truth["runs"] = truth_runs

@@ -21,6 +21,7 @@ from pyoma2.algorithms import FDD, SSI
 from pyoma2.setup.single import SingleSetup
 
 from fe_update.errors import InputError
+from fe_update.oma.guided import GuideSettings, recover_guided_modes
 from fe_update.oma.selection import (
     Poles,
     SelectionSettings,
@@ -86,6 +87,8 @@ class OMAResult:
         n_orders_present: (n_modes,) model orders at which the mode was stable.
         guide_index: (n_modes,) index of the nearest guide frequency within GUIDE_TOLERANCE,
             -1 when there is none (or no guide was given).
+        guided: (n_modes,) True for a mode recovered with the FE guide's shapes
+            (:mod:`fe_update.oma.guided`), False for one the automatic selection found.
         sampling_rate_hz: sampling rate analysed (after decimation).
         block_rows: SSI Hankel block rows.
         max_order: highest SSI model order.
@@ -101,6 +104,7 @@ class OMAResult:
     fdd_frequencies_hz: np.ndarray
     n_orders_present: np.ndarray
     guide_index: np.ndarray
+    guided: np.ndarray
     sampling_rate_hz: float
     block_rows: int
     max_order: int
@@ -189,6 +193,8 @@ def identify_modes(
     order_step: int = 2,
     block_rows: int | None = None,
     settings: SelectionSettings | None = None,
+    guide_shapes=None,
+    guide_settings: GuideSettings | None = None,
 ) -> OMAResult:
     """Identify modes from an ambient acceleration record (SSI-cov + automatic selection).
 
@@ -204,6 +210,10 @@ def identify_modes(
         order_step: step between model orders.
         block_rows: Hankel block rows; default covers LAG_PERIODS periods of the band's low end.
         settings: thresholds of the automatic selection.
+        guide_shapes: optional (n_guide, n_sensors) FE shapes at the sensors, one per guide
+            frequency (vertical families only); with them, guide modes the automatic selection
+            missed are looked for in the stabilisation diagram (:mod:`fe_update.oma.guided`).
+        guide_settings: thresholds of that recovery.
 
     Returns:
         A complete :class:`OMAResult`.
@@ -256,6 +266,15 @@ def identify_modes(
         np.transpose(res.Phi_poles, (1, 0, 2)),
     )
     selection = select_modes(poles, n_orders=orders.size - 1, settings=settings)
+    guided = np.zeros(selection.frequencies_hz.size, dtype=bool)
+    if guide is not None and guide_shapes is not None:
+        shapes_g = np.atleast_2d(np.asarray(guide_shapes, dtype=float))
+        if shapes_g.shape != (guide.size, n_ch):
+            raise InputError(f"guide_shapes: shape {shapes_g.shape}; expected (n_guide="
+                             f"{guide.size}, n_sensors={n_ch})")
+        recovered = recover_guided_modes(poles, selection, guide, shapes_g, orders.size - 1,
+                                         guide_settings)
+        selection, guided = recovered.selection, recovered.guided
 
     fdd_res = setup["FDD"].result
     freqs = np.asarray(fdd_res.freq, dtype=float)
@@ -270,6 +289,7 @@ def identify_modes(
         fdd_frequencies_hz=fdd_f,
         n_orders_present=selection.n_orders_present,
         guide_index=_guide_index(selection.frequencies_hz, guide),
+        guided=guided,
         sampling_rate_hz=fs_used,
         block_rows=int(br),
         max_order=int(max_order),
@@ -312,7 +332,7 @@ def lowest_modes(result: OMAResult, n_modes: int) -> OMAResult:
     s = result.stabilisation
     mode_index = np.where(s.mode_index < n, s.mode_index, -1)
     per_mode = ("frequencies_hz", "damping_ratios", "shapes", "mpc", "fdd_frequencies_hz",
-                "n_orders_present", "guide_index")
+                "n_orders_present", "guide_index", "guided")
     return dataclasses.replace(
         result,
         **{name: getattr(result, name)[:n] for name in per_mode},
