@@ -21,6 +21,8 @@ from fe_update.errors import InputError
 #: FE modes computed per identified mode asked for (lateral / longitudinal ones are invisible)
 FE_MODES_PER_MODE = 2
 MIN_FE_MODES = 10
+#: highest frequency of an FE guide mode, as a fraction of the sampling rate
+ANTIALIAS_FRACTION = 0.4
 
 
 def register(subparsers) -> None:
@@ -62,6 +64,7 @@ def _payload(result, pairing, fe) -> dict:
         "shapes": result.shapes.tolist(),
         "mpc": result.mpc.tolist(),
         "fdd_frequencies_hz": result.fdd_frequencies_hz.tolist(),
+        "guided": result.guided.tolist(),
     }
     if pairing is not None:
         out["fe_pairing"] = [
@@ -81,6 +84,18 @@ def _print_table(result, pairing) -> None:
         fe_txt = f"{fe_i + 1:>7}  {pairing.mac[i, fe_i]:>5.3f}" if fe_i >= 0 else \
             f"{'-':>7}  {'-':>5}"
         print(f"{i + 1:>4}  {f:>8.3f}  {100 * z:>6.2f}  {mpc:>5.3f}  {f_fdd:>8.3f}  {fe_txt}")
+
+
+def _print_guide(result, guide) -> None:
+    from fe_update.oma.guided import guide_report
+
+    if result.guided.any():
+        print("found with the FE guide's shapes: modes "
+              + ", ".join(str(i + 1) for i in np.flatnonzero(result.guided)))
+    for row in guide_report(result, guide):
+        if row["reason"]:
+            print(f"FE {row['description']} ({row['fe_hz']:.2f} Hz) not identified: "
+                  f"{row['reason']}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -104,9 +119,16 @@ def run(args: argparse.Namespace) -> int:
     if args.model:
         n_fe = max(MIN_FE_MODES, FE_MODES_PER_MODE * (args.modes or 0))
         fe, fe_shapes = _fe_modes(args.model, wb.sensors, n_fe)
+    guide = None
+    if fe is not None:
+        from fe_update.oma.guided import fe_guide
+
+        # a logger's anti-alias filter leaves nothing above ~0.4 fs to identify
+        guide = fe_guide(fe.bridge.model, wb.sensor_xy, n_modes=fe.n_modes,
+                         max_hz=ANTIALIAS_FRACTION * wb.test_info.sampling_rate_hz)
     result = identify_modes(
-        wb.ambient, guide_frequencies_hz=None if fe is None else fe.frequencies_hz
-    )
+        wb.ambient, guide_frequencies_hz=None if guide is None else guide.frequencies_hz,
+        guide_shapes=None if guide is None else guide.shapes)
     if args.modes is not None:
         result = lowest_modes(result, args.modes)
     pairing = None
@@ -121,6 +143,8 @@ def run(args: argparse.Namespace) -> int:
     if pairing is not None and pairing.unpaired_measured:
         print("no FE partner (MAC < threshold): modes "
               + ", ".join(str(i + 1) for i in pairing.unpaired_measured))
+    if guide is not None:
+        _print_guide(result, guide)
 
     if args.json is None and args.plots is None and args.report is None:
         return 0

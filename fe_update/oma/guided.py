@@ -142,3 +142,71 @@ def recover_guided_modes(poles: Poles, selection: Selection, guide_frequencies_h
     guided = np.array([np.mean(mode_index[summary.mode_index == k] >= n_auto) > 0.5
                        for k in range(summary.frequencies_hz.size)], dtype=bool)
     return GuidedSelection(summary, guided)
+
+
+#: mode families a vertical accelerometer array cannot see (their small vertical components
+#: can still look like a vertical shape by MAC, which ignores amplitude)
+NOT_VERTICAL = ("longitudinal", "lateral")
+
+
+@dataclass(frozen=True)
+class FEGuide:
+    """FE modes of the vertical families at the sensors, ascending frequency.
+
+    ``frequencies_hz`` (n,), ``shapes`` (n, n_sensors) mass-normalised, ``descriptions`` (n,).
+    """
+
+    frequencies_hz: np.ndarray
+    shapes: np.ndarray
+    descriptions: tuple[str, ...]
+
+
+def fe_guide(model, sensor_xy, n_modes: int = 30, max_hz: float | None = None) -> FEGuide:
+    """The guide of :func:`recover_guided_modes` from a bridge model file's FE model."""
+    from fe_update.fe import modal_analysis
+
+    modes = modal_analysis(model, n_modes)
+    keep = [i for i, d in enumerate(modes.descriptions) if not d.startswith(NOT_VERTICAL)
+            and (max_hz is None or modes.frequencies_hz[i] <= max_hz)]
+    shapes = modes.vertical_at(np.asarray(sensor_xy, float).reshape(-1, 2))
+    return FEGuide(modes.frequencies_hz[keep].copy(), shapes[keep],
+                   tuple(modes.descriptions[i] for i in keep))
+
+
+def guide_report(result, guide: FEGuide, settings: GuideSettings | None = None) -> list[dict]:
+    """For each guide mode: the identified mode that matches it, or why none does.
+
+    ``result`` is an :class:`~fe_update.oma.identify.OMAResult`. Rows: ``guide`` index,
+    ``description``, ``fe_hz``, ``measured`` index (-1 if none), ``mac`` and ``reason`` (empty
+    when matched): either the sensors cannot tell the mode from another guide mode (MAC of
+    the two FE shapes >= ``found_mac``), or the stabilisation diagram holds too few poles of
+    that shape (counted the way :func:`recover_guided_modes` counts them).
+    """
+    settings = settings or GuideSettings()
+    s = result.stabilisation
+    mac_sel = complex_mac_matrix(result.shapes, guide.shapes)
+    mac_guide = complex_mac_matrix(guide.shapes, guide.shapes)
+    mac_pole = complex_mac_matrix(s.shapes, guide.shapes)
+    n_orders = int(np.unique(s.orders).size) - 1
+    rows = []
+    for k, f in enumerate(guide.frequencies_hz):
+        near = np.abs(result.frequencies_hz / f - 1.0) <= settings.freq_tolerance
+        score = np.where(near, mac_sel[:, k], 0.0) if mac_sel.size else np.zeros(0)
+        j = int(np.argmax(score)) if score.size and score.max() >= settings.found_mac else -1
+        reason = ""
+        if j < 0:
+            twin = [i for i in np.flatnonzero(mac_guide[k] >= settings.found_mac) if i != k
+                    and abs(guide.frequencies_hz[i] / f - 1.0) <= settings.freq_tolerance]
+            poles = s.physical & (np.abs(s.frequencies_hz / f - 1.0) <= settings.freq_tolerance)
+            poles &= mac_pole[:, k] >= settings.min_mac
+            n_found = int(np.unique(s.orders[poles]).size)
+            need = max(3, int(np.ceil(settings.min_order_fraction * n_orders)))
+            reason = (f"the sensors cannot tell it from {guide.descriptions[twin[0]]} (MAC "
+                      f"{mac_guide[k, twin[0]]:.2f} of the FE shapes)" if twin else
+                      f"its shape appears at {n_found} model order(s) of the stabilisation "
+                      f"diagram, fewer than the {need} needed: too weakly excited in this "
+                      "record, or a node line under the sensors")
+        rows.append({"guide": k, "description": guide.descriptions[k], "fe_hz": float(f),
+                     "measured": j, "mac": float(mac_sel[j, k]) if j >= 0 else float("nan"),
+                     "reason": reason})
+    return rows

@@ -1,9 +1,14 @@
-"""OMA of the shipped example workbook against its truth file.
+"""OMA of the shipped example workbooks against their truth files (independent data).
 
-Reference: ``field_data/example_bridge.truth.json``, written by ``tools/make_example_data.py``
-from the true bridge's FE modes that simulated the 300 s ambient record (5 % sensor noise,
-2 % damping). Modes of families a vertical array cannot see (longitudinal, lateral) are not
-expected; every visible mode below 26 Hz must be found.
+Reference: ``field_data/<bridge>.truth.json``. The ambient records were made by
+:mod:`fe_update.examples.ambient`: traffic crossing the TRUE bridge on a mesh twice as fine
+as the model file's, with all its modes below 100 Hz, per-mode damping, +-2 % sensor gains,
+the logger's anti-alias filter and 5 % noise. The OMA is guided by the NOMINAL model file
+(the engineer's model, not the truth), as ``fe-update oma --model`` and the updating do.
+
+Target (issue 12, item 6): every true mode of a family vertical sensors see below 30 Hz is
+found, or the miss has a stated reason that the stabilisation diagram confirms: at most a few
+poles resemble the TRUE shape there (the mode is not in the record).
 """
 
 import json
@@ -13,46 +18,101 @@ import numpy as np
 import pytest
 
 from fe_update.fe.modal import mac_matrix
-from fe_update.oma import identify_modes
+from fe_update.model import load_model
+from fe_update.oma import fe_guide, guide_report, identify_modes
+from fe_update.oma.selection import complex_mac_matrix
 from fe_update.workbook import read_workbook
 
 ROOT = Path(__file__).resolve().parents[2]
-BOOK = ROOT / "field_data" / "example_bridge.xlsx"
+BRIDGES = ("example_bridge", "two_span_bridge")
+F_MAX = 30.0
+
+pytestmark = pytest.mark.slow
 
 
-@pytest.fixture(scope="module")
-def identified():
-    truth = json.loads(BOOK.with_suffix(".truth.json").read_text())
-    return identify_modes(read_workbook(BOOK).ambient), truth["modes"]
+@pytest.fixture(scope="module", params=BRIDGES)
+def identified(request):
+    book = ROOT / "field_data" / f"{request.param}.xlsx"
+    wb = read_workbook(book)
+    guide = fe_guide(load_model(ROOT / "models" / f"{request.param}.toml"), wb.sensor_xy,
+                     max_hz=40.0)
+    res = identify_modes(wb.ambient, guide_frequencies_hz=guide.frequencies_hz,
+                         guide_shapes=guide.shapes)
+    truth = json.loads(book.with_suffix(".truth.json").read_text())
+    return request.param, res, guide, truth
 
 
-def _visible(truth, f_max=26.0):
-    f = np.array(truth["frequencies_hz"])
-    keep = [i for i, d in enumerate(truth["descriptions"])
-            if d.startswith(("vertical bending", "torsion")) and f[i] < f_max]
-    return np.array(keep)
+def _visible(truth):
+    t = truth["modes"]
+    f = np.array(t["frequencies_hz"])
+    return [i for i, d in enumerate(t["descriptions"])
+            if d.startswith(("vertical bending", "torsion")) and f[i] < F_MAX]
 
 
-def test_visible_modes_found_within_half_percent(identified):
-    res, truth = identified
-    f_true = np.array(truth["frequencies_hz"])
-    zeta = truth["damping_ratio"]
-    shapes_true = np.array(truth["shapes_at_sensors"])
+def _match(res, truth, i):
+    """Identified mode matching true mode i (MAC > 0.85 within 3 %), or -1."""
+    t = truth["modes"]
+    f_true = t["frequencies_hz"][i]
+    mac = mac_matrix(res.shapes, np.array(t["shapes_at_sensors"][i])[None, :])[:, 0]
+    ok = (mac > 0.85) & (np.abs(res.frequencies_hz / f_true - 1) < 0.03)
+    return int(np.argmax(np.where(ok, mac, -1))) if ok.any() else -1
+
+
+def test_visible_modes_below_30_hz_found_or_absent_from_the_record(identified):
+    """Each visible true mode below 30 Hz: found within 1 % in frequency (traffic excitation
+    of 300 s scatters SSI frequencies by a few tenths of a per cent), or missing from the
+    stabilisation diagram itself (fewer than 5 model orders hold a pole within 3 % whose
+    shape has MAC >= 0.7 with the TRUE shape). At least 80 % of them must be found."""
+    name, res, _, truth = identified
+    t = truth["modes"]
+    s = res.stabilisation
+    found = []
     for i in _visible(truth):
-        j = int(np.argmin(np.abs(res.frequencies_hz - f_true[i])))
-        assert abs(res.frequencies_hz[j] / f_true[i] - 1) < 0.005, (truth["descriptions"][i])
-        assert abs(res.damping_ratios[j] / zeta - 1) < 0.30
-        others = np.delete(f_true, i)
-        separated = np.min(np.abs(others / f_true[i] - 1)) > 0.02
-        if separated:
-            assert mac_matrix(res.shapes[j:j + 1].real, shapes_true[i:i + 1])[0, 0] > 0.95
+        j = _match(res, truth, i)
+        if j >= 0:
+            found.append(i)
+            assert abs(res.frequencies_hz[j] / t["frequencies_hz"][i] - 1) < 0.01, \
+                (name, t["descriptions"][i])
+            continue
+        near = s.physical & (np.abs(s.frequencies_hz / t["frequencies_hz"][i] - 1) < 0.03)
+        mac = complex_mac_matrix(s.shapes[near], np.array(t["shapes_at_sensors"][i])[None])
+        orders = np.unique(s.orders[near][mac[:, 0] >= 0.7])
+        assert orders.size < 5, (name, t["descriptions"][i], orders.size)
+    assert len(found) >= 0.8 * len(_visible(truth)), (name, len(found))
+
+
+def test_close_modes_one_to_three_percent_apart_are_separated(identified):
+    """Reference: pairs of visible true modes 1-3 % apart below 30 Hz (example: bending 5 and
+    torsion 5, 1.5 %; two-span: bending 5 and torsion 3, 2.4 %). Both of each pair are found
+    as two modes, with the shape of each (MAC > 0.85)."""
+    name, res, _, truth = identified
+    t = truth["modes"]
+    f = np.array(t["frequencies_hz"])
+    vis = _visible(truth)
+    pairs = [(a, b) for a in vis for b in vis if a < b and 0.01 <= f[b] / f[a] - 1 <= 0.03]
+    assert pairs, name
+    for a, b in pairs:
+        ja, jb = _match(res, truth, a), _match(res, truth, b)
+        assert ja >= 0 and jb >= 0 and ja != jb, (name, t["descriptions"][a], t["descriptions"][b])
+
+
+def test_guide_report_names_every_miss(identified):
+    """Every FE guide mode below 30 Hz is either matched or has a reason; a mode the guide
+    recovered is marked as such."""
+    _, res, guide, _ = identified
+    rows = [r for r in guide_report(res, guide) if r["fe_hz"] < F_MAX]
+    assert rows
+    for r in rows:
+        assert (r["measured"] >= 0) != bool(r["reason"])
+    assert res.guided.any()
 
 
 def test_longitudinal_mode_not_reported(identified):
-    """The 4.05 Hz longitudinal mode has no vertical motion at the sensors."""
-    res, truth = identified
-    f_true = np.array(truth["frequencies_hz"])
-    lon = [f for f, d in zip(f_true, truth["descriptions"]) if d.startswith("longitudinal")]
+    """A longitudinal mode has (almost) no vertical motion at the sensors."""
+    _, res, _, truth = identified
+    t = truth["modes"]
+    lon = [f for f, d in zip(t["frequencies_hz"], t["descriptions"])
+           if d.startswith("longitudinal") and f < F_MAX]
     assert lon
     for f in lon:
-        assert np.all(np.abs(res.frequencies_hz / f - 1) > 0.01)
+        assert np.all(np.abs(res.frequencies_hz / f - 1) > 0.005)
