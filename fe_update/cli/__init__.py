@@ -29,6 +29,7 @@ SUBCOMMANDS = {
     "daf": "fe_update.cli.daf",
     "identify": "fe_update.cli.identify",
     "export": "fe_update.cli.export",
+    "import": "fe_update.cli.importer",
 }
 
 

@@ -27,8 +27,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", default=DEFAULT_MODEL,
                    help=f"bridge model file (TOML), default {DEFAULT_MODEL}")
     p.add_argument("--out", help="output folder, default reports/<model name>/")
-    p.add_argument("--modes", type=int, help="measured modes in the objective "
-                                             "(default: the model's update.modes)")
+    p.add_argument("--modes", type=_modes_arg,
+                   help="measured modes in the objective: 'auto' (every MAC-paired mode the "
+                        "mesh resolves) or a count (default: the model's update.modes, "
+                        "itself 'auto' when absent)")
     p.add_argument("--seed", type=int, help="random seed (default: the model's update.seed)")
     p.add_argument("--oma", action="store_true",
                    help="identify the modes from the 'ambient' record even if a 'modes' sheet "
@@ -40,6 +42,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="no progress display (stage names, bars and ETA on stderr)")
 
 
+def _modes_arg(text: str):
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not 'auto' or an integer") from None
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser("update", help="calibrate the FE model against measured modes "
                                              "(CCD, response surfaces, GA, sequential RSM)")
@@ -48,7 +59,7 @@ def register(subparsers) -> None:
 
 
 def _check_args(args) -> None:
-    if args.modes is not None and args.modes < 1:
+    if isinstance(args.modes, int) and args.modes < 1:
         raise InputError(f"--modes: {args.modes} is invalid; expected an integer >= 1")
     if args.jobs == 0:
         raise InputError("--jobs: 0 is invalid; expected a positive number or -1 (all cores)")
@@ -76,14 +87,44 @@ def write_outputs(res, out: Path, inputs=()) -> Path:
     return out
 
 
-def format_summary(res) -> str:
-    """The terminal summary: parameters and modes."""
+def rerun_command(argv: list[str], modes: str) -> str:
+    """The command line of this run with ``--modes`` set to ``modes``."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+            continue
+        if a == "--modes":
+            skip = True
+            continue
+        if a.startswith("--modes="):
+            continue
+        out.append(a)
+    return " ".join([*out, "--modes", modes])
+
+
+def format_advice(res, argv: list[str] | None = None) -> list[str]:
+    """Advice for unidentifiable parameters, first in the summary and the report."""
+    advice = res.advice
+    if advice is None or not advice.lines:
+        return []
+    lines = ["WARNING: " + advice.lines[0], *advice.lines[1:]]
+    if advice.rerun_modes is not None:
+        argv = sys.argv if argv is None else argv
+        lines.append(f"more paired modes exist than update.modes = {res.mode_choice.setting} "
+                     f"uses; rerun with: {rerun_command(list(argv), advice.rerun_modes)}")
+    return lines + [""]
+
+
+def format_summary(res, argv: list[str] | None = None) -> str:
+    """The terminal summary: advice for unidentifiable parameters first, then parameters and
+    modes."""
     c = res.calibration
     width = max(len(k) for k in c.keys)
     status = "converged" if c.converged else "NOT converged"
     head = (f"model updating: {res.initial_model.name} ({len(c.rounds)} RSM round(s), "
             f"{status}, {c.n_forward_runs} FE runs)")
-    lines = [head, "", "parameter".ljust(width) + "   initial -> updated (change)"
+    lines = [head, "", *format_advice(res, argv), "parameter".ljust(width) + "   initial -> updated (change)"
              "   linearised std   identifiable"]
     for row in res.parameters:
         lines.append(f"{row['key'].ljust(width)}   {row['initial']:.4g} -> {row['updated']:.4g}"

@@ -5,13 +5,14 @@ crime, Kaipio & Somersalo 2005, §1.2). This generator differs from the model fi
 starts from in every way a real test does:
 
 * **structure**: the "true" bridge (the model with the stated parameter changes) on a mesh
-  ``mesh_refinement`` times finer in both directions, with ALL its modes below ``cutoff_hz``
+  ``mesh_refinement`` (default 4, at least 2) times finer in both directions, with ALL its modes below ``cutoff_hz``
   (bending, torsion, lateral, longitudinal, deck-plate modes alike) and a damping ratio drawn
   per mode around the model's value;
 * **excitation**: traffic, not white nodal forces. Vehicles arrive in both lanes as Poisson
   processes, cars and trucks with random axle loads, spacings, track widths and speeds. Each
   wheel is a moving load ``P_w (1 + d_w(t))`` whose dynamic part ``d_w`` is the response of a
-  body-bounce (1.5-3 Hz) and a wheel-hop (9-15 Hz) resonance to white noise, scaled to a
+  body-bounce (1.5-3 Hz) and a wheel-hop (9-15 Hz) resonance to white noise plus a broadband
+  part (the road roughness under the tyre), scaled to a
   dynamic load coefficient ``dynamic_load_coefficient`` (Cebon 1999, *Handbook of Vehicle-Road
   Interaction*, ch. 8: DLC 0.05-0.3). A weak broadband background (wind, micro-tremor: random
   point loads) acts between vehicles;
@@ -46,11 +47,21 @@ VEHICLE_CLASSES = (
     (0.25, (8.0e3, 3.2e4), 3, (3.5, 5.5), (1.9, 2.1), (40.0, 80.0)),
 )
 GRAVITY = 9.81
+#: std of the broadband (roughness) part of a dynamic wheel load, relative to the bounce part
+ROUGHNESS_SHARE = 0.5
 
 
 @dataclass(frozen=True)
 class AmbientSpec:
     """What the independent ambient record is made of (every number is stated in the truth).
+
+    ``mesh_refinement``: 4, so that the truth is close to the converged (continuum) solution:
+    at 2 x the example bridge's torsion 4 is still 0.7 % above the converged frequency, more
+    than the OMA scatter, at 4 x about 0.2 % (Richardson, :mod:`fe_update.updating.modes`).
+    ``duration_s``: 15 minutes, the usual length of one OMA setup on a traffic-excited bridge
+    (at least 1000-2000 fundamental periods, e.g. Rodrigues 2004; Cantieni 2005). With
+    intermittent traffic a 5-minute record scatters the identified frequencies by about
+    0.4 % rms on the example bridge, 15 minutes by about 0.15 % (measured with this generator).
 
     ``vehicles_per_minute`` is the mean arrival rate in EACH lane; lanes sit at
     ``+-lane_offset_m`` (the -y lane driven towards +x). ``background_load_std_N`` is the std of
@@ -58,9 +69,9 @@ class AmbientSpec:
     fs``.
     """
 
-    duration_s: float = 300.0
+    duration_s: float = 900.0
     fs_hz: float = 100.0
-    mesh_refinement: int = 2
+    mesh_refinement: int = 4
     cutoff_hz: float = 100.0
     oversampling: int = 10
     damping_spread: float = 0.25
@@ -159,13 +170,15 @@ def traffic(spec: AmbientSpec, total_s: float, rng: np.random.Generator) -> tupl
 
 def _dynamic_factor(n: int, fs: float, vehicle: dict, dlc: float,
                     rng: np.random.Generator) -> np.ndarray:
-    """(n,) dynamic wheel-load factor d(t): white noise through a bounce and a hop resonance."""
-    white = rng.standard_normal((n + 200, 2))
+    """(n,) dynamic wheel-load factor d(t): white noise through a bounce and a hop resonance,
+    plus a broadband part (road roughness under the tyre, ROUGHNESS_SHARE of the std)."""
+    white = rng.standard_normal((n + 200, 3))
     out = np.zeros(n + 200)
     for k, f0 in enumerate((vehicle["bounce_hz"], vehicle["hop_hz"])):
         b, a = signal.iirpeak(f0, Q=2.0, fs=fs)
-        out += signal.lfilter(b, a, white[:, k]) * (1.0 if k == 0 else 0.6)
-    out = out[200:]
+        part = signal.lfilter(b, a, white[:, k])
+        out += part / part.std() * (1.0 if k == 0 else 0.6)
+    out = out[200:] + ROUGHNESS_SHARE * white[200:, 2]
     std = out.std()
     return out * (dlc / std) if std > 0 else out
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import re
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, model_validator
 
 #: longest span, m (the longest suspension span is under 2.1 km)
 MAX_SPAN_M = 5000.0
@@ -141,12 +141,28 @@ class UpdateParameter(_Strict):
 
 
 class Update(_Strict):
-    modes: int = Field(default=4, ge=1)
+    """``[update]``. Extensions of the spec (README, *Model file*): ``modes = "auto"`` (the
+    default), ``mac_weight``, ``comac_weight`` (mode shapes in the objective),
+    ``mesh_error_pct`` (which modes "auto" trusts the mesh for) and ``mesh_correction``
+    (correct the FE frequencies for the estimated discretisation error)."""
+
+    modes: Literal["auto"] | StrictInt = "auto"
     design: Literal["ccd"] = "ccd"
     face: Literal["ccf", "cci", "ccc"] = "ccf"
     center_points: int = Field(default=1, ge=1)
     seed: int = 1
+    mac_weight: float = Field(default=0.0, ge=0, le=1e6)
+    comac_weight: float = Field(default=0.0, ge=0, le=1e6)
+    mesh_error_pct: float = Field(default=3.0, gt=0, le=100)
+    mesh_correction: bool = True
     parameters: list[UpdateParameter] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _modes(self) -> Update:
+        if isinstance(self.modes, int) and self.modes < 1:
+            raise ValueError(f"update.modes: {self.modes!r} is invalid; expected \"auto\" or "
+                             "an integer >= 1")
+        return self
 
 
 class UpdatedParameter(_Strict):

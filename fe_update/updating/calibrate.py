@@ -27,7 +27,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from datetime import UTC
+from datetime import UTC, datetime
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -40,12 +40,13 @@ from fe_update.updating.design import Alpha, Design, Face, build_design, to_code
 from fe_update.updating.ga import GAOptions, GeneticOptimizer
 from fe_update.updating.identifiability import Identifiability, assess
 from fe_update.updating.objective import (
-    FrequencyObjective,
+    ModalObjective,
     pair_by_mac,
     paired_indices,
     track_modes,
+    unit_shapes,
 )
-from fe_update.updating.surface import QuadraticSurface, SurfaceStats
+from fe_update.updating.surface import QuadraticShapeSurface, QuadraticSurface, SurfaceStats
 
 if TYPE_CHECKING:
     from fe_update.model import BridgeModel
@@ -67,6 +68,8 @@ class CalibrationOptions(BaseModel):
     step_tolerance: float = Field(default=0.01, gt=0)
     n_validation: int = Field(default=4, ge=0, le=100)
     mac_threshold: float = Field(default=0.8, ge=0, le=1)
+    mac_weight: float = Field(default=0.0, ge=0)
+    comac_weight: float = Field(default=0.0, ge=0)
     seed: int = 1
     ga: GAOptions = GAOptions()
 
@@ -113,6 +116,7 @@ class Round:
     converged: bool
     timings_s: dict                   # wall time per stage: design_runs, fit, validation, ga,
                                       # check (s)
+    shape_surface: QuadraticShapeSurface | None = None  # unit-norm paired shapes, if used
 
 
 @dataclass(frozen=True, eq=False)
@@ -178,6 +182,28 @@ def _tracked(forward: _CachedForward, points: np.ndarray, shapes_meas: np.ndarra
     return np.take_along_axis(freqs, index, axis=1), macs, index
 
 
+def _tracked_shapes(forward: _CachedForward, points: np.ndarray, shapes_meas: np.ndarray,
+                    index: np.ndarray) -> np.ndarray:
+    """Unit-norm FE shapes (n, n_pair, n_sensors) of the tracked modes, signed as measured."""
+    _, shapes = forward(points)
+    picked = np.take_along_axis(shapes, index[:, :, None], axis=1)
+    return unit_shapes(picked, shapes_meas)
+
+
+class Surrogate:
+    """Response surfaces of one round: coded points (n, n_params) -> (freqs (n, n_pair),
+    unit shapes (n, n_pair, n_sensors) or None)."""
+
+    def __init__(self, surfaces, shape_surface: QuadraticShapeSurface | None):
+        self.surfaces = surfaces
+        self.shape_surface = shape_surface
+
+    def __call__(self, coded: np.ndarray):
+        coded = np.atleast_2d(coded)
+        shapes = None if self.shape_surface is None else self.shape_surface.predict(coded)
+        return _predict(self.surfaces, coded), shapes
+
+
 def _ga_bounds(design: Design, space: ParameterSpace) -> np.ndarray:
     """Coded GA box: the design's extent intersected with the original bounds."""
     orig = to_coded(np.vstack([space.lower, space.upper]), design.lower, design.upper)
@@ -216,11 +242,12 @@ def _validate(forward, surfaces, design: Design, shapes_meas, n: int,
     return natural, float(err.max())
 
 
-def _initial_pairing(forward, space, shapes_meas, threshold) -> tuple[ModePairing, np.ndarray]:
+def _initial_pairing(forward, space, shapes_meas, threshold,
+                     uses_shapes: bool = False) -> tuple[ModePairing, np.ndarray]:
     freqs, shapes = forward(space.initial[None, :])
     pairing = pair_by_mac(shapes_meas, shapes[0], mac_threshold=threshold)
     n_pair, n_params = len(pairing.pairs), len(space.keys)
-    if n_pair < n_params:
+    if n_pair < n_params and not (uses_shapes and n_pair >= 1):
         raise InputError(
             f"update: only {n_pair} measured mode(s) pair with an FE mode at MAC ≥ {threshold} "
             f"(paired: {sorted(p[0] + 1 for p in pairing.pairs)}), but {n_params} parameters "
@@ -238,23 +265,31 @@ def _run_round(r: int, lo, hi, forward, space, options, shapes_meas, objective,
         return clock[-1] - clock[-2]
 
     design = build_design(space.keys, lo, hi, options.face, options.alpha, space.physical_min)
-    y, macs, _ = _tracked(forward, design.natural, shapes_meas)
+    y, macs, index = _tracked(forward, design.natural, shapes_meas)
     timings = {"design_runs": lap()}
     surfaces = _fit_surfaces(design, y, space.keys)
+    shape_surface = None
+    if objective.uses_shapes:
+        shape_surface = QuadraticShapeSurface().fit(
+            design.coded, _tracked_shapes(forward, design.natural, shapes_meas, index))
+    surrogate = Surrogate(surfaces, shape_surface)
     timings["fit"] = lap()
     rng = np.random.default_rng([options.seed, r])
     val_points, val_err = _validate(forward, surfaces, design, shapes_meas,
                                     options.n_validation, rng)
     timings["validation"] = lap()
     ga = GeneticOptimizer(options.ga, seed=options.seed * 1000 + r).fit(
-        lambda xc: objective(_predict(surfaces, xc)), _ga_bounds(design, space),
-        residuals=lambda xc: objective.residuals(_predict(surfaces, xc)))
+        lambda xc: objective(*surrogate(xc)), _ga_bounds(design, space),
+        residuals=lambda xc: objective.residuals(*surrogate(xc)))
     timings["ga"] = lap()
     x_nat = to_natural(ga.best_x_, design.lower, design.upper)
     x_nat = np.clip(x_nat, space.lower, space.upper)
     x_cod = to_coded(x_nat, design.lower, design.upper)
-    predicted = _predict(surfaces, x_cod[None, :])[0]
-    fe_hz, fe_mac, _ = _tracked(forward, x_nat[None, :], shapes_meas)
+    predicted, predicted_shapes = surrogate(x_cod[None, :])
+    predicted = predicted[0]
+    fe_hz, fe_mac, fe_index = _tracked(forward, x_nat[None, :], shapes_meas)
+    fe_shapes = _tracked_shapes(forward, x_nat[None, :], shapes_meas, fe_index) \
+        if objective.uses_shapes else None
     timings["check"] = lap()
     err_pct = 100.0 * (predicted - fe_hz[0]) / fe_hz[0]
     step = np.inf if previous is None else \
@@ -264,9 +299,10 @@ def _run_round(r: int, lo, hi, forward, space, options, shapes_meas, objective,
         surfaces=surfaces, surface_stats=tuple(s.stats() for s in surfaces),
         validation_points=val_points, validation_max_rel_error=val_err, ga_log=ga.log_,
         optimum=x_nat, optimum_coded=x_cod, predicted_hz=predicted, fe_hz=fe_hz[0],
-        surrogate_error_pct=err_pct, objective_surrogate=float(objective(predicted)[0]),
-        objective_fe=float(objective(fe_hz)[0]), fe_mac=fe_mac[0],
-        step=step, timings_s=timings, converged=bool(np.max(np.abs(err_pct)) <= options.tolerance_pct
+        surrogate_error_pct=err_pct,
+        objective_surrogate=float(objective(predicted, predicted_shapes)[0]),
+        objective_fe=float(objective(fe_hz, fe_shapes)[0]), fe_mac=fe_mac[0],
+        shape_surface=shape_surface, step=step, timings_s=timings, converged=bool(np.max(np.abs(err_pct)) <= options.tolerance_pct
                                   and step <= options.step_tolerance))
 
 
@@ -287,14 +323,17 @@ def calibrate(forward: Forward, space: ParameterSpace, measured_hz: np.ndarray,
     cached = _CachedForward(forward)
     measured_hz = np.asarray(measured_hz, float)
     measured_shapes = np.asarray(measured_shapes, float)
-    pairing, init_fe_hz = _initial_pairing(cached, space, measured_shapes, options.mac_threshold)
+    uses_shapes = options.mac_weight > 0 or options.comac_weight > 0
+    pairing, init_fe_hz = _initial_pairing(cached, space, measured_shapes, options.mac_threshold,
+                                           uses_shapes)
     for i in pairing.unpaired_measured:
         notes.append(f"measured mode {i + 1} ({measured_hz[i]:.3f} Hz) has no FE partner at "
                      f"MAC ≥ {options.mac_threshold} and is left out of the objective")
     meas_idx, _ = paired_indices(pairing)
     shapes_meas = measured_shapes[meas_idx]
     w = None if weights is None else np.asarray(weights, float)[meas_idx]
-    objective = FrequencyObjective(measured_hz[meas_idx], w)
+    objective = ModalObjective(measured_hz[meas_idx], shapes_meas, w, options.mac_weight,
+                               options.comac_weight)
 
     rounds: list[Round] = []
     lo, hi = np.asarray(space.lower, float), np.asarray(space.upper, float)
@@ -344,7 +383,22 @@ def _assemble(space, rounds, best, converged, cached, pairing, init_fe_hz, measu
         initial_fe_hz=init_fe_hz, updated_fe_hz=upd_fe_hz, updated_shapes=upd_shapes,
         n_forward_runs=len(cached.cache), notes=tuple(notes),
         identifiability=assess(best.surfaces, best.lower, best.upper, best.optimum,
-                               best.optimum_coded))
+                               best.optimum_coded,
+                               shape_rows=_shape_jacobian(best, objective)))
+
+
+def _shape_jacobian(best: Round, objective: ModalObjective) -> np.ndarray | None:
+    """d(shape residuals)/d ln p (n_res, n_params) on the final shape surface, by central
+    differences in coded units (step 1e-3 of the round's half range); None without shapes."""
+    if best.shape_surface is None:
+        return None
+    h = 1e-3
+    x0 = np.asarray(best.optimum_coded, float)
+    steps = np.eye(x0.size) * h
+    pts = np.vstack([x0 + steps, x0 - steps])
+    res = objective.shape_residuals(best.shape_surface.predict(pts))
+    d_coded = (res[: x0.size] - res[x0.size:]).T / (2 * h)          # (n_res, n_params)
+    return d_coded * (2.0 * best.optimum / (best.upper - best.lower))[None, :]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -377,6 +431,8 @@ class CalibrationResult:
     timestamp: str
     n_fe_modes: int
     options: CalibrationOptions
+    mode_choice: object = None        # fe_update.updating.modes.ModeChoice
+    advice: object = None             # fe_update.updating.advice.Advice
 
     @property
     def parameters(self) -> list[dict]:
@@ -394,10 +450,12 @@ class CalibrationResult:
 
 def options_from_model(model: BridgeModel, seed: int | None = None,
                        **overrides) -> CalibrationOptions:
-    """Engine options from the model's ``[update]`` table (face, center_points, seed)."""
+    """Engine options from the model's ``[update]`` table (face, center_points, seed, shape
+    weights)."""
     upd = model.update
     values = {"face": upd.face, "center_points": upd.center_points,
-              "seed": upd.seed if seed is None else seed}
+              "seed": upd.seed if seed is None else seed, "mac_weight": upd.mac_weight,
+              "comac_weight": upd.comac_weight}
     values.update(overrides)
     return CalibrationOptions(**values)
 
@@ -411,9 +469,9 @@ def _sensor_positions(workbook, ids: tuple[str, ...]) -> np.ndarray:
     return np.array([xy[s] for s in ids], float)
 
 
-def measured_modes(workbook, use_oma: bool = False,
-                   guide_frequencies_hz: np.ndarray | None = None) -> MeasuredData:
-    """The target modes: sheet ``modes``, or OMA of ``ambient`` (``use_oma`` or no modes sheet).
+def measured_modes(workbook, use_oma: bool = False, guide=None) -> MeasuredData:
+    """The target modes: sheet ``modes``, or OMA of ``ambient`` (``use_oma`` or no modes sheet)
+    guided by ``guide`` (an :class:`fe_update.oma.FEGuide`, optional).
 
     Raises InputError when the workbook has neither.
     """
@@ -427,7 +485,9 @@ def measured_modes(workbook, use_oma: bool = False,
                          "and no 'ambient' record; add one of them")
     from fe_update.oma import identify_modes
 
-    oma = identify_modes(workbook.ambient, guide_frequencies_hz=guide_frequencies_hz)
+    oma = identify_modes(workbook.ambient,
+                         guide_frequencies_hz=None if guide is None else guide.frequencies_hz,
+                         guide_shapes=None if guide is None else guide.shapes)
     return MeasuredData(np.asarray(oma.frequencies_hz, float), np.asarray(oma.shapes.real),
                         tuple(oma.sensor_ids), _sensor_positions(workbook, oma.sensor_ids),
                         "OMA of sheet 'ambient' (SSI-cov)")
@@ -450,44 +510,126 @@ def parameter_space(model: BridgeModel) -> ParameterSpace:
         physical_min=np.array([physical_minimum(model, k) for k in keys]))
 
 
+REFINEMENT_NOTE = "1.5x"
+
+
+def _measured_for(model: BridgeModel, workbook, use_oma: bool) -> tuple[MeasuredData, float]:
+    """The measured modes and the highest frequency trusted among them (OMA: 0.4 fs)."""
+    import math
+
+    from fe_update.oma.guided import fe_guide
+    from fe_update.updating.modes import ANTIALIAS_FRACTION
+
+    if workbook.modes is not None and not use_oma:
+        return measured_modes(workbook), math.inf
+    max_hz = ANTIALIAS_FRACTION * workbook.test_info.sampling_rate_hz
+    guide = fe_guide(model, workbook.sensor_xy, n_modes=30, max_hz=max_hz)
+    return measured_modes(workbook, True, guide), max_hz
+
+
+class MeshCorrectedForward:
+    """A forward whose FE frequencies are corrected for the mesh's discretisation error:
+    f = f_h / (1 + e_k) for vertical FE mode k, e_k its Richardson estimate at the initial
+    values (:func:`fe_update.updating.modes.mesh_errors_pct`); shapes unchanged."""
+
+    def __init__(self, forward, factors: np.ndarray):
+        self.forward = forward
+        self.factors = np.asarray(factors, float)
+
+    def __call__(self, params):
+        freqs, shapes = self.forward(params)
+        return freqs * self.factors[None, : freqs.shape[1]], shapes
+
+
+def mesh_correction_note(choice) -> str:
+    used = [r for r in choice.rows if r["used"]]
+    parts = ", ".join(f"{r['fe_description']} {-r['mesh_error_pct']:+.2f} %" for r in used
+                      if np.isfinite(r["mesh_error_pct"]))
+    return ("FE frequencies are corrected for the mesh's discretisation error (Richardson "
+            f"extrapolation from the mesh and a {REFINEMENT_NOTE} finer one): {parts}; the "
+            "calibrated model file at its own mesh gives the uncorrected values")
+
+
+def _mode_notes(choice) -> list[str]:
+    return [f"measured mode {r['index'] + 1} ({r['frequency_hz']:.3f} Hz) is not in the "
+            f"objective: {r['reason']}" for r in choice.rows if not r["used"]]
+
+
+def _advice(model, space, cal, meas, choice, n_jobs):
+    from fe_update.updating.advice import advise, fe_sensitivity
+
+    if cal.identifiability.identifiable.all():
+        from fe_update.updating.advice import Advice
+
+        return Advice((), ())
+    sens = fe_sensitivity(model, space.keys, cal.updated, meas.sensor_xy,
+                          choice.n_fe_needed + 6, n_jobs=n_jobs)
+    unused = {}
+    for r in choice.rows:
+        if not r["used"] and r["fe_index"] >= 0:
+            shape = meas.shapes[r["index"]] / np.linalg.norm(meas.shapes[r["index"]])
+            mac = (sens.sensor_shapes @ shape) ** 2
+            if mac.max() >= 0.8:
+                unused[int(np.argmax(mac))] = (r["index"], r["frequency_hz"])
+    can_rerun = choice.setting != "auto" and choice.auto_count > len(choice.used)
+    return advise(cal, space, sens, unused, rows=cal.identifiability.rows,
+                  can_rerun_auto=can_rerun)
+
+
 def update_bridge_model(model: BridgeModel, workbook, *, workbook_name: str,
-                        source_model: str, n_modes: int | None = None, use_oma: bool = False,
+                        source_model: str, n_modes=None, use_oma: bool = False,
                         options: CalibrationOptions | None = None, n_jobs: int = 1,
                         progress=None, timestamp: str | None = None
                         ) -> CalibrationResult:
     """Calibrate ``model`` against the modes of ``workbook`` (a FieldWorkbook).
 
-    ``n_modes`` measured modes (default ``[update].modes``) enter the objective; the FE
-    forward offers the lowest n_modes + 2 vertical (bending/torsion) modes to the MAC pairing,
-    so that a mode order change inside the bounds stays within reach. ``progress``
-    (:class:`fe_update.progress.Progress`, optional) hears the FE design runs.
+    ``n_modes`` ("auto" or an integer; default ``[update].modes``) says which measured modes
+    enter the objective (:mod:`fe_update.updating.modes`); the FE forward offers two vertical
+    modes beyond the highest partner to the MAC tracking, so that a mode order change inside
+    the bounds stays within reach. Unidentifiable parameters get advice
+    (:mod:`fe_update.updating.advice`). ``progress`` (:class:`fe_update.progress.Progress`,
+    optional) hears the FE design runs.
     """
-    from datetime import datetime
-
-    from fe_update.model import with_values
-    from fe_update.model.schema import Updated, UpdatedParameter
     from fe_update.updating.forward import FEForward
+    from fe_update.updating.modes import choose_modes
 
     space = parameter_space(model)
     options = options or options_from_model(model)
-    n_modes = n_modes or model.update.modes
-    n_fe = n_modes + 2
-    guide = None
-    if use_oma or workbook.modes is None:
-        from fe_update.fe import modal_analysis
-
-        guide = modal_analysis(model, n_modes=2 * n_fe).frequencies_hz
-    meas = measured_modes(workbook, use_oma, guide)
-    order = np.argsort(meas.frequencies_hz)[:n_modes]
-    notes = []
-    if len(order) < n_modes:
-        notes.append(f"{n_modes} modes requested but only {len(order)} measured; all are used")
-    forward = FEForward(model, space.keys, meas.sensor_xy, n_fe, n_jobs=n_jobs,
+    setting = n_modes if n_modes is not None else model.update.modes
+    meas, max_hz = _measured_for(model, workbook, use_oma)
+    choice = choose_modes(model, meas.frequencies_hz, meas.shapes, meas.sensor_xy, setting,
+                          options.mac_threshold, max_hz, model.update.mesh_error_pct)
+    order = choice.used
+    if order.size == 0:
+        raise InputError(f"{workbook.path}: none of the {meas.frequencies_hz.size} measured "
+                         f"modes ({meas.source}) is usable: " + "; ".join(
+                             f"mode {r['index'] + 1}: {r['reason']}" for r in choice.rows))
+    notes = _mode_notes(choice)
+    if setting != "auto" and len(order) < int(setting):
+        notes.append(f"{setting} modes requested but only {len(order)} measured; all are used")
+    forward = FEForward(model, space.keys, meas.sensor_xy, choice.n_fe_needed, n_jobs=n_jobs,
                         progress=progress)
+    if model.update.mesh_correction:
+        forward = MeshCorrectedForward(forward, choice.mesh_factors(choice.n_fe_needed))
+        notes.append(mesh_correction_note(choice))
     cal = calibrate(forward, space, meas.frequencies_hz[order], meas.shapes[order], options)
     cal = _with_notes(cal, notes)
-    values = dict(zip(space.keys, map(float, cal.updated)))
+    measured = MeasuredData(meas.frequencies_hz[order], meas.shapes[order], meas.sensor_ids,
+                            meas.sensor_xy, meas.source)
     stamp = timestamp or datetime.now(UTC).isoformat(timespec="seconds")
+    return CalibrationResult(
+        calibration=cal, measured=measured, initial_model=model,
+        updated_model=_updated_model(model, space, cal, workbook_name, source_model, stamp),
+        workbook=workbook_name, source_model=source_model, timestamp=stamp,
+        n_fe_modes=choice.n_fe_needed, options=options, mode_choice=choice,
+        advice=_advice(model, space, cal, meas, choice, n_jobs))
+
+
+def _updated_model(model, space, cal, workbook_name, source_model, stamp) -> BridgeModel:
+    """The calibrated model file with its ``[updated]`` table."""
+    from fe_update.model import with_values
+    from fe_update.model.schema import Updated, UpdatedParameter
+
     updated_table = Updated(
         workbook=workbook_name, source_model=source_model, timestamp=stamp,
         parameters={k: UpdatedParameter(initial=float(cal.initial[i]),
@@ -497,13 +639,8 @@ def update_bridge_model(model: BridgeModel, workbook, *, workbook_name: str,
         updated_hz=[float(v) for v in cal.updated_hz],
         frequency_errors_pct=[float(v) for v in cal.updated_errors_pct],
         mac=[float(v) for v in cal.updated_mac])
-    updated_model = with_values(model, values).model_copy(update={"updated": updated_table})
-    measured = MeasuredData(meas.frequencies_hz[order], meas.shapes[order], meas.sensor_ids,
-                            meas.sensor_xy, meas.source)
-    return CalibrationResult(
-        calibration=cal, measured=measured, initial_model=model, updated_model=updated_model,
-        workbook=workbook_name, source_model=source_model, timestamp=stamp, n_fe_modes=n_fe,
-        options=options)
+    values = dict(zip(space.keys, map(float, cal.updated)))
+    return with_values(model, values).model_copy(update={"updated": updated_table})
 
 
 def _with_notes(cal: Calibration, notes: list[str]) -> Calibration:

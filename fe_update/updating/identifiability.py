@@ -33,6 +33,7 @@ class Identifiability:
     identifiable: np.ndarray
     frequency_rel_std: float = FREQUENCY_REL_STD
     threshold_rel_std: float = IDENTIFIABLE_REL_STD
+    rows: np.ndarray | None = None    # all Fisher rows (frequency S, then any shape rows)
 
 
 def relative_sensitivity(gradients_coded: np.ndarray, lower: np.ndarray, upper: np.ndarray,
@@ -59,11 +60,18 @@ def linearised_rel_std(S: np.ndarray, frequency_rel_std: float = FREQUENCY_REL_S
 
 def assess(surfaces, round_lower, round_upper, optimum, optimum_coded,
            frequency_rel_std: float = FREQUENCY_REL_STD,
-           threshold: float = IDENTIFIABLE_REL_STD) -> Identifiability:
-    """Identifiability at the optimum from one round's surfaces (one per paired frequency)."""
+           threshold: float = IDENTIFIABLE_REL_STD,
+           shape_rows: np.ndarray | None = None) -> Identifiability:
+    """Identifiability at the optimum from one round's surfaces (one per paired frequency).
+
+    ``shape_rows`` (n_res, n_params): derivatives d r / d ln p of the weighted shape residuals
+    of the objective (:class:`fe_update.updating.objective.ModalObjective`); their weights make
+    them commensurate with relative frequency residuals, so they join S in the Fisher matrix.
+    """
     coded = np.atleast_2d(np.asarray(optimum_coded, float))
     grads = np.vstack([s.gradient(coded)[0] for s in surfaces])
     f = np.array([float(s.predict(coded)[0]) for s in surfaces])
     S = relative_sensitivity(grads, round_lower, round_upper, optimum, f)
-    rel_std = linearised_rel_std(S, frequency_rel_std)
-    return Identifiability(S, rel_std, rel_std < threshold, frequency_rel_std, threshold)
+    rows = S if shape_rows is None else np.vstack([S, shape_rows])
+    rel_std = linearised_rel_std(rows, frequency_rel_std)
+    return Identifiability(S, rel_std, rel_std < threshold, frequency_rel_std, threshold, rows)

@@ -4,9 +4,10 @@ Objective (Friswell & Mottershead, *Finite Element Model Updating in Structural 
 §5; the thesis' RSM updating): J(θ) = Σ_i w_i ((f_i(θ) − f̃_i) / f̃_i)² over the measured modes
 paired by MAC, f̃ measured and f(θ) the response-surface prediction of the paired FE frequency.
 
-Mode shapes are not on the response surface, so (1 − MAC) terms are NOT part of J: the MAC
-is used to pair modes at every design point (which tracks mode switching across the domain)
-and is evaluated and reported in the real FE check at each optimum.
+The MAC pairs modes at every design point (which tracks mode switching across the domain) and
+is reported in the real FE check at each optimum. Optionally (``[update] mac_weight``,
+``comac_weight``) the shapes enter J too (:class:`ModalObjective`): the paired FE shapes are
+then on response surfaces of their own, one quadratic per ordinate.
 """
 
 from __future__ import annotations
@@ -71,3 +72,75 @@ class FrequencyObjective:
     def __call__(self, predicted_hz: np.ndarray) -> np.ndarray:
         r = self.relative_errors(np.atleast_2d(predicted_hz))
         return np.einsum("j,ij->i", self.weights, r * r)
+
+
+def unit_shapes(shapes: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """Shapes (..., n_pair, n_sensors) scaled to unit norm, signed to agree with ``reference``
+    (n_pair, n_sensors): the form the shape surfaces are fitted to and compared in."""
+    shapes = np.asarray(shapes, float)
+    sign = np.sign(np.einsum("...ij,ij->...i", shapes, reference))
+    sign = np.where(sign == 0, 1.0, sign)
+    norm = np.linalg.norm(shapes, axis=-1)
+    return shapes * (sign / np.where(norm > 0, norm, 1.0))[..., None]
+
+
+class ModalObjective(FrequencyObjective):
+    """J = Σ w_i r_f,i² + w_MAC Σ_i (1 − MAC_i) + w_COMAC Σ_j (1 − COMAC_j).
+
+    The frequency part is :class:`FrequencyObjective`'s. The shape parts are those FEMtools
+    offers (Dascotte, "Model updating for structural dynamics: past, present and future
+    outlook", ISMA 2006; Allemang 2003 for MAC, Lieven & Ewins 1988 for COMAC):
+
+    * MAC terms: the residual of mode i is (α_i φ_i − φ̃_i)/‖φ̃_i‖ with the modal scale factor
+      α_i = φ_iᵀφ̃_i / φ_iᵀφ_i, whose squared norm is exactly 1 − MAC_i, so the residual vector
+      is smooth where 1 − MAC is not;
+    * COMAC terms: COMAC_j = (Σ_i |φ_ij φ̃_ij|)² / (Σ_i φ_ij² Σ_i φ̃_ij²) over the paired modes
+      at sensor j, shapes unit-norm and MSF-scaled; residual sqrt(w (1 − COMAC_j)). A low
+      COMAC marks the sensor where model and test disagree, e.g. near a soft bearing.
+
+    Weights are relative to one squared relative frequency error; a weight
+    (σ_f / σ_φ)² treats a shape ordinate scatter σ_φ (unit-norm shapes) like a relative
+    frequency scatter σ_f. Predicted shapes are (n_batch, n_pair, n_sensors).
+    """
+
+    def __init__(self, measured_hz, measured_shapes, weights=None, mac_weight: float = 0.0,
+                 comac_weight: float = 0.0):
+        super().__init__(measured_hz, weights)
+        self.measured_shapes = unit_shapes(np.asarray(measured_shapes, float),
+                                           np.asarray(measured_shapes, float))
+        self.mac_weight = float(mac_weight)
+        self.comac_weight = float(comac_weight)
+
+    @property
+    def uses_shapes(self) -> bool:
+        return self.mac_weight > 0 or self.comac_weight > 0
+
+    def shape_residuals(self, shapes: np.ndarray) -> np.ndarray:
+        """(n_batch, n_pair * n_sensors) MAC residuals and (n_batch, n_sensors) COMAC ones,
+        concatenated (already weighted)."""
+        phi = unit_shapes(np.asarray(shapes, float).reshape(-1, *self.measured_shapes.shape),
+                          self.measured_shapes)
+        ref = self.measured_shapes
+        alpha = np.einsum("bij,ij->bi", phi, ref)          # unit norms: MSF = φᵀφ̃
+        mac_res = alpha[..., None] * phi - ref[None]
+        parts = []
+        if self.mac_weight > 0:
+            parts.append(np.sqrt(self.mac_weight) * mac_res.reshape(len(phi), -1))
+        if self.comac_weight > 0:
+            scaled = alpha[..., None] * phi
+            num = np.sum(np.abs(scaled * ref[None]), axis=1) ** 2
+            den = np.sum(scaled**2, axis=1) * np.sum(ref**2, axis=0)[None]
+            comac = np.divide(num, den, out=np.ones_like(num), where=den > 0)
+            parts.append(np.sqrt(self.comac_weight * np.clip(1.0 - comac, 0.0, None)))
+        return np.concatenate(parts, axis=1) if parts else np.zeros((len(phi), 0))
+
+    def residuals(self, predicted_hz: np.ndarray, shapes: np.ndarray | None = None
+                  ) -> np.ndarray:
+        r = super().residuals(predicted_hz)
+        if shapes is None or not self.uses_shapes:
+            return r
+        return np.concatenate([r, self.shape_residuals(shapes)], axis=1)
+
+    def __call__(self, predicted_hz: np.ndarray, shapes: np.ndarray | None = None
+                 ) -> np.ndarray:
+        return np.sum(self.residuals(predicted_hz, shapes) ** 2, axis=1)

@@ -148,3 +148,25 @@ class QuadraticSurface:
             sigma=f(self.sigma_), terms=self.term_names_,
             coef=tuple(map(f, self.coef_)), se=tuple(map(f, self.se_)),
             p_values=tuple(map(f, self.p_values_)), note=self.note_)
+
+
+class QuadraticShapeSurface:
+    """Full quadratic surfaces of many responses at once, e.g. every ordinate of every paired
+    mode shape: Y (n_points, n_out) ≈ Φ(x) B with the same terms as :class:`QuadraticSurface`
+    (one least-squares solve for all columns). Predicts (n_batch, *out_shape)."""
+
+    def fit(self, X: np.ndarray, Y: np.ndarray) -> QuadraticShapeSurface:
+        """X (n_points, n_params) coded; Y (n_points, *out_shape)."""
+        X = np.atleast_2d(np.asarray(X, float))
+        Y = np.asarray(Y, float)
+        self.out_shape_ = Y.shape[1:]
+        self.poly_ = PolynomialFeatures(2, include_bias=True).fit(X)
+        phi = self.poly_.transform(X)
+        self.coef_, *_ = np.linalg.lstsq(phi, Y.reshape(len(Y), -1), rcond=None)
+        resid = Y.reshape(len(Y), -1) - phi @ self.coef_
+        self.rmse_ = float(np.sqrt(np.mean(resid**2)))
+        return self
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(np.asarray(X, float))
+        return (self.poly_.transform(X) @ self.coef_).reshape(len(X), *self.out_shape_)

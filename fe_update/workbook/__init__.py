@@ -15,6 +15,7 @@ from fe_update.workbook.schema import (
     Record,
     Run,
     Sensor,
+    Setup,
     TestInfo,
     Vehicle,
 )
@@ -29,6 +30,7 @@ __all__ = [
     "Record",
     "Run",
     "Sensor",
+    "Setup",
     "TestInfo",
     "Vehicle",
     "read_sensors",

@@ -73,16 +73,18 @@ def read_workbook(path: str | os.PathLike, engine: str = "auto") -> S.FieldWorkb
         sensors = _read_sensors(_require_sheet(book, S.SHEET_SENSORS))
         test_info = _read_test_info(_require_sheet(book, S.SHEET_TEST_INFO))
         modes = _optional(book, S.SHEET_MODES, lambda sh: _read_modes(sh, sensors))
+        setups = _optional_setups(book, sensors, test_info)
         ambient_name = book.find(S.SHEET_AMBIENT)
-        if ambient_name is None and modes is None:
+        if ambient_name is None and modes is None and not setups:
             raise InputError(
                 f"{book.path}: sheet 'ambient' is missing (it is required unless a filled "
-                f"'modes' sheet is given); sheets found: {', '.join(book.sheet_names)}"
+                f"'modes' or 'setups' sheet is given); sheets found: "
+                f"{', '.join(book.sheet_names)}"
             )
         ambient = None
         if ambient_name is not None:
             sheet = book.read(ambient_name)
-            if modes is None or _has_rows(sheet):
+            if (modes is None and not setups) or _has_rows(sheet):
                 ambient = _read_record(sheet, sensors, test_info)
         vehicles = _optional(book, S.SHEET_VEHICLES, _read_vehicles) or {}
         runs = (
@@ -101,7 +103,18 @@ def read_workbook(path: str | os.PathLike, engine: str = "auto") -> S.FieldWorkb
             runs=runs,
             vehicles=vehicles,
             profile=profile,
+            setups=setups,
         )
+
+
+def _optional_setups(book: Book, sensors, test_info: S.TestInfo) -> tuple[S.Setup, ...]:
+    """Sheet ``setups`` (multi-setup tests, :mod:`fe_update.workbook.setups`) or ()."""
+    from fe_update.workbook.setups import read_setups
+
+    name = book.find(S.SHEET_SETUPS)
+    if name is None or not _has_rows(book.read(name)):
+        return ()
+    return read_setups(book, book.read(name), sensors, test_info)
 
 
 # ---------------------------------------------------------------------------- structure

@@ -25,6 +25,7 @@ SHEET_RUNS = "runs"
 SHEET_VEHICLES = "vehicles"
 SHEET_PROFILE = "profile"
 SHEET_INSTRUCTIONS = "instructions"
+SHEET_SETUPS = "setups"
 RESERVED_SHEETS = (
     SHEET_TEST_INFO,
     SHEET_SENSORS,
@@ -34,6 +35,7 @@ RESERVED_SHEETS = (
     SHEET_VEHICLES,
     SHEET_PROFILE,
     SHEET_INSTRUCTIONS,
+    SHEET_SETUPS,
 )
 
 TEST_INFO_COLUMNS = ("key", "value")
@@ -58,6 +60,9 @@ VEHICLE_COLUMNS = (
     "front_axle_load_kN",
     "rear_axle_load_kN",
 )
+SETUP_COLUMNS = ("setup_id", "record_sheet", "reference_sensors")
+#: separators allowed between the sensor ids of ``reference_sensors``
+REFERENCE_SEPARATORS = (",", ";")
 PROFILE_COLUMNS = ("chainage_m", "elevation_mm")
 PROFILE_OPTIONAL_COLUMNS = ("left_mm", "right_mm")
 
@@ -216,6 +221,23 @@ class Profile:
 
 
 @dataclass(frozen=True, eq=False)
+class Setup:
+    """One setup of a multi-setup test (a row of sheet ``setups``, an extension).
+
+    ``record`` holds only the sensors that were mounted in this setup (``record.sensor_ids``,
+    in the order of sheet ``sensors``); ``reference_ids`` are the sensors that stayed put in
+    every setup (the same set in each).
+    """
+
+    setup_id: str
+    record: Record
+    reference_ids: tuple[str, ...]
+
+    def __post_init__(self):
+        _set(self, "reference_ids", tuple(self.reference_ids))
+
+
+@dataclass(frozen=True, eq=False)
 class FieldWorkbook:
     """Everything read from one field-test workbook, validated.
 
@@ -231,11 +253,13 @@ class FieldWorkbook:
     runs: tuple[Run, ...] = ()
     vehicles: dict[str, Vehicle] = field(default_factory=dict)
     profile: Profile | None = None
+    setups: tuple[Setup, ...] = ()
 
     def __post_init__(self):
         _set(self, "path", str(self.path))
         _set(self, "sensors", tuple(self.sensors))
         _set(self, "runs", tuple(self.runs))
+        _set(self, "setups", tuple(self.setups))
         _set(self, "vehicles", dict(self.vehicles))
 
     @property

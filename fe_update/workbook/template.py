@@ -69,6 +69,15 @@ INSTRUCTIONS = (
         ),
     ),
     (
+        "setups",
+        (
+            "Optional (multi-setup tests). One row per setup: setup_id (unique), record_sheet "
+            "(the sheet with that setup's record: time_s, then the columns of the sensors "
+            "mounted in it), reference_sensors (ids of the sensors that stayed put, separated "
+            "by commas; the same in every setup). Replaces 'ambient' for the OMA."
+        ),
+    ),
+    (
         "profile",
         (
             "Optional. Surveyed deck profile: chainage_m (x in m, increasing), "
@@ -96,6 +105,7 @@ def write_template(path: str | os.PathLike) -> None:
             (S.SHEET_RUNS, S.RUN_COLUMNS),
             (S.SHEET_VEHICLES, S.VEHICLE_COLUMNS),
             (S.SHEET_PROFILE, S.PROFILE_COLUMNS + S.PROFILE_OPTIONAL_COLUMNS),
+            (S.SHEET_SETUPS, S.SETUP_COLUMNS),
         ):
             book.create_sheet(title).append(list(header))
 

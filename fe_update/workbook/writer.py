@@ -211,6 +211,10 @@ def write_workbook(path: str | os.PathLike, wb: S.FieldWorkbook) -> None:
             )
         if wb.profile is not None:
             _profile(book, wb.profile)
+        if wb.setups:
+            _sheet(book, S.SHEET_SETUPS, S.SETUP_COLUMNS,
+                   [(st.setup_id, st.record.sheet, ", ".join(st.reference_ids))
+                    for st in wb.setups])
         for name in record_sheets:
             book.create_sheet(name)
 
@@ -236,6 +240,12 @@ def _record_sheets(wb: S.FieldWorkbook) -> dict[str, S.Record]:
         if name in sheets and sheets[name] is not run.record:
             raise ValueError(f"runs share record sheet {name!r} but have different records")
         sheets[name] = run.record
+    for st in wb.setups:
+        name = st.record.sheet
+        if name.strip().lower() in S.RESERVED_SHEETS or name in sheets:
+            raise ValueError(f"setup {st.setup_id!r}: record sheet {name!r} is reserved or "
+                             "already used")
+        sheets[name] = st.record
     return sheets
 
 

@@ -1,0 +1,181 @@
+"""Which measured modes enter the objective: ``[update] modes = "auto"`` or a count.
+
+``"auto"`` (the default) uses every measured mode that
+
+1. pairs with a vertical (bending / torsion) FE mode of the initial model by MAC at the sensors
+   (one-to-one among FE modes within ``PAIRING_FREQ_WINDOW`` in frequency, threshold
+   ``mac_threshold``);
+2. lies below the highest reliable measured frequency: ``ANTIALIAS_FRACTION x fs`` for modes
+   identified from a record (a logger's anti-alias filter leaves nothing trustworthy above),
+   no limit for a ``modes`` sheet;
+3. has an FE partner whose frequency the model's mesh resolves: the discretisation error
+   estimated by Richardson extrapolation from the model and the same model on a mesh
+   ``REFINEMENT`` times finer (e_h = (f_h - f_h/r) / (1 - r^-2), the MITC4 / Euler-Bernoulli
+   frequencies converging as h^2) is at most ``mesh_error_pct``. A mode the mesh cannot
+   represent to that accuracy would pull the parameters by more than the measurement does.
+
+An integer ``modes = N`` keeps the old rule: the N lowest measured modes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from fe_update.oma.guided import FEGuide, fe_guide
+
+#: fraction of the sampling rate below which modes from a record are trusted
+ANTIALIAS_FRACTION = 0.4
+#: mesh refinement factor of the convergence check (not the x2 of the test-data generator)
+REFINEMENT = 1.5
+#: FE vertical modes offered to the pairing beyond the measured count
+EXTRA_FE_MODES = 6
+#: a measured mode pairs only with FE modes within this relative frequency distance (MAC at a
+#: dozen sensors cannot tell bending 4 from bending 8; the initial model is not that far off)
+PAIRING_FREQ_WINDOW = 0.25
+
+
+@dataclass(frozen=True)
+class ModeChoice:
+    """The measured modes used, and why each other one is not.
+
+    ``used`` (n_used,) indices into the measured modes, ascending frequency; ``rows`` one dict
+    per measured mode: ``index``, ``frequency_hz``, ``fe_description``, ``fe_hz``, ``mac``,
+    ``mesh_error_pct`` (nan when unpaired), ``reliable`` (bool), ``used`` (bool) and
+    ``reason`` (why not used, "" if used). ``auto_count`` is how many modes "auto" uses;
+    ``setting`` the ``modes`` value asked for; ``guide`` the FE modes paired against.
+    """
+
+    used: np.ndarray
+    rows: tuple[dict, ...]
+    auto_count: int
+    setting: object
+    guide: FEGuide
+    mesh_errors_pct: np.ndarray
+
+    def mesh_factors(self, n_fe: int) -> np.ndarray:
+        """(n_fe,) 1 / (1 + e_k) for the lowest n_fe vertical FE modes (1 where unknown)."""
+        err = np.asarray(self.mesh_errors_pct[:n_fe], float)
+        out = np.ones(n_fe)
+        out[: err.size] = 1.0 / (1.0 + np.nan_to_num(err) / 100.0)
+        return out
+
+    @property
+    def n_fe_needed(self) -> int:
+        """Vertical FE modes the forward must offer so every used mode keeps its partner."""
+        partners = [r["fe_index"] for r in self.rows if r["used"] and r["fe_index"] >= 0]
+        return max([len(self.used)] + [p + 1 for p in partners]) + 2
+
+
+def refined_model(model, factor: float = REFINEMENT):
+    """``model`` with ``ceil(factor x)`` shell divisions along each span and across each bay."""
+    mesh = model.mesh
+    finer = mesh.model_copy(update={
+        "elements_per_span": math.ceil(factor * mesh.elements_per_span),
+        "elements_per_girder_bay": math.ceil(factor * mesh.elements_per_girder_bay)})
+    return model.model_copy(update={"mesh": finer})
+
+
+def deck_grid(model, n_x: int = 8, n_y: int = 5) -> np.ndarray:
+    """(n_points, 2) points inside the deck: ``n_x`` per span, ``n_y`` across (not the edges)."""
+    g = model.geometry
+    starts = np.concatenate([[0.0], np.cumsum(g.spans_m)[:-1]])
+    x = np.concatenate([s + (np.arange(n_x) + 0.5) / n_x * L for s, L in zip(starts, g.spans_m)])
+    y = (np.arange(n_y) + 0.5) / n_y * g.deck_width_m - 0.5 * g.deck_width_m
+    return np.array([[a, b] for a in x for b in y])
+
+
+def pair_in_window(f_a, shapes_a, f_b, shapes_b, threshold: float,
+                   window: float = PAIRING_FREQ_WINDOW) -> list[tuple[int, int, float]]:
+    """One-to-one pairs (i, j, MAC) maximising the total MAC among mode pairs within
+    ``window`` in frequency (Hungarian method); pairs below ``threshold`` are dropped."""
+    from scipy.optimize import linear_sum_assignment
+
+    from fe_update.fe.modal import mac_matrix
+
+    mac = mac_matrix(shapes_a, shapes_b)
+    close = np.abs(np.asarray(f_a)[:, None] / np.asarray(f_b)[None, :] - 1) <= window
+    score = np.where(close, mac, 0.0)
+    rows, cols = linear_sum_assignment(-score)
+    return [(int(i), int(j), float(score[i, j])) for i, j in zip(rows, cols)
+            if score[i, j] >= threshold]
+
+
+def mesh_errors_pct(model, guide: FEGuide) -> np.ndarray:
+    """(n_guide,) estimated discretisation error (%) of each guide frequency.
+
+    The guide and refined modes are paired on a grid of deck points (``deck_grid``), one to
+    one, maximising MAC among modes within 15 % in frequency; nan where no mode of the refined
+    model has the shape (MAC < 0.9). ``guide`` must be computed on ``deck_grid(model)``.
+    """
+    fine_model = refined_model(model)
+    fine = fe_guide(fine_model, deck_grid(model), n_modes=2 * len(guide.frequencies_hz) + 10)
+    ratio = fine_model.mesh.elements_per_span / model.mesh.elements_per_span
+    err = np.full(guide.frequencies_hz.size, np.nan)
+    for g, f, _ in pair_in_window(guide.frequencies_hz, guide.shapes, fine.frequencies_hz,
+                                  fine.shapes, 0.9, window=0.15):
+        f_h, f_fine = guide.frequencies_hz[g], fine.frequencies_hz[f]
+        err[g] = 100.0 * (f_h - f_fine) / (1.0 - ratio**-2) / f_fine
+    return err
+
+
+def _row(i: int, f_meas: float, partner: int, mac: float, guide: FEGuide, err: np.ndarray,
+         max_hz: float, tol_pct: float) -> dict:
+    row = {"index": i, "frequency_hz": float(f_meas), "fe_index": partner,
+           "fe_description": guide.descriptions[partner] if partner >= 0 else "",
+           "fe_hz": float(guide.frequencies_hz[partner]) if partner >= 0 else math.nan,
+           "mac": mac, "mesh_error_pct": float(err[partner]) if partner >= 0 else math.nan}
+    if partner < 0:
+        reason = "no FE partner at the MAC threshold"
+    elif f_meas > max_hz:
+        reason = f"above the highest reliable frequency {max_hz:g} Hz"
+    elif math.isnan(row["mesh_error_pct"]):
+        reason = (f"the mesh convergence of its FE partner ({row['fe_description']}) could not "
+                  "be checked (no mode of that shape on the refined mesh)")
+    elif not abs(row["mesh_error_pct"]) <= tol_pct:
+        reason = (f"the model's mesh resolves its FE partner ({row['fe_description']}) only to "
+                  f"{row['mesh_error_pct']:+.2f} % (more than update.mesh_error_pct = "
+                  f"{tol_pct:g} %); refine [mesh] to use it")
+    else:
+        reason = ""
+    row["reliable"] = not reason
+    row["reason"] = reason
+    return row
+
+
+def choose_modes(model, frequencies_hz, shapes, sensor_xy, setting="auto",
+                 mac_threshold: float = 0.8, max_hz: float = math.inf,
+                 mesh_error_pct: float = 0.5) -> ModeChoice:
+    """Pick the measured modes of the objective (see the module docstring).
+
+    Args:
+        model: the initial bridge model.
+        frequencies_hz: (n_meas,) measured frequencies; shapes (n_meas, n_sensors) at
+            sensor_xy (n_sensors, 2).
+        setting: "auto" or an integer N (the N lowest measured modes).
+    """
+    f = np.asarray(frequencies_hz, float)
+    n_fe = 2 * f.size + EXTRA_FE_MODES + 6
+    guide = fe_guide(model, sensor_xy, n_modes=n_fe)
+    on_grid = fe_guide(model, deck_grid(model), n_modes=n_fe)     # same modes, more points
+    err = mesh_errors_pct(model, on_grid)
+    pairs = pair_in_window(f, shapes, guide.frequencies_hz, guide.shapes, mac_threshold)
+    partner = {m: (g, mac) for m, g, mac in pairs}
+    rows = [_row(i, f[i], *partner.get(i, (-1, math.nan)), guide, err, max_hz, mesh_error_pct)
+            for i in range(f.size)]
+    auto = np.array([r["index"] for r in rows if r["reliable"]], dtype=int)
+    auto = auto[np.argsort(f[auto])]
+    if setting == "auto":
+        used = auto
+    else:
+        used = np.argsort(f)[: int(setting)]
+    for r in rows:
+        r["used"] = bool(np.isin(r["index"], used))
+        if r["used"]:
+            r["reason"] = ""
+        elif not r["reason"]:
+            r["reason"] = f"beyond the {setting} lowest modes asked for (update.modes)"
+    return ModeChoice(used=used, rows=tuple(rows), auto_count=int(auto.size), setting=setting,
+                      guide=guide, mesh_errors_pct=err)

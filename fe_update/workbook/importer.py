@@ -1,0 +1,333 @@
+"""A field workbook from the data logger's own files: CSV, UFF58 (pyuff) and TDMS (npTDMS).
+
+A channel table (CSV) maps the logger's channels to sensors. Columns (case-insensitive):
+``channel`` (the channel's name in the data file), ``sensor_id``, ``x_m``, ``y_m``, ``unit``
+(``g`` or ``m/s2``; converted to m/s2), optionally ``direction`` (``Z``) and ``file`` (the
+data file the row belongs to, by name; empty: every file). One data file gives the
+``ambient`` sheet; several give a multi-setup test (one ``setups`` row per file, in the
+order given) whose reference sensors are named with ``references``.
+
+Channel names: CSV, the column header (the time column is ``time_s``, or the first column
+whose name starts with "time"); UFF58, the function's ``id1`` record (its description), or
+``<node>:<direction>`` of the response node (e.g. ``101:3``); TDMS, ``group/channel`` or the
+bare channel name when it is unique. Sampling: CSV from the time column (even, increasing),
+UFF58 from ``abscissa_inc``, TDMS from the channel property ``wf_increment``. Channels of one
+file must share one rate and length; a different rate, or asking for another one, is refused
+unless ``resample_hz`` is given (polyphase resampling, ``scipy.signal.resample_poly``, whose
+anti-alias FIR removes content above the new Nyquist frequency).
+
+Every problem is one :class:`~fe_update.errors.InputError` line naming the file and the
+row, column, channel or dataset.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+
+from fe_update.conventions import STANDARD_GRAVITY_M_S2
+from fe_update.errors import InputError
+from fe_update.workbook import schema as S
+
+UNITS = {"g": STANDARD_GRAVITY_M_S2, "m/s2": 1.0, "m/s^2": 1.0, "m/s²": 1.0}
+MAP_COLUMNS = ("channel", "sensor_id", "x_m", "y_m", "unit")
+#: relative tolerance on sampling intervals that count as equal
+RATE_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class ChannelRow:
+    row: int                      # Excel-like 1-based row of the channel table (header = 1)
+    channel: str
+    sensor_id: str
+    x_m: float
+    y_m: float
+    scale: float                  # to m/s2
+    file: str
+
+
+@dataclass(frozen=True, eq=False)
+class RawChannel:
+    """One channel read from a data file: samples (n,), sampling interval dt (s), t0 (s)."""
+
+    name: str
+    data: np.ndarray
+    dt: float
+    t0: float
+    where: str                    # "column 'A3'", "dataset 4", "channel 'g/a'"
+
+
+def _map_error(path, row, column, what) -> InputError:
+    where = f"{path}: row {row}" + (f", column {column!r}" if column else "")
+    return InputError(f"{where}: {what}")
+
+
+def _number(path, row, column, text) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise _map_error(path, row, column, f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise _map_error(path, row, column, f"{text!r} is not a finite number")
+    return value
+
+
+def read_channel_table(path: str | os.PathLike) -> tuple[ChannelRow, ...]:
+    """Parse the channel-to-sensor table (see the module docstring)."""
+    import csv
+
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            rows = list(csv.reader(fh))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot be read as a CSV channel table ({exc})") from None
+    if not rows:
+        raise InputError(f"{path}: the channel table is empty; expected a header "
+                         f"{', '.join(MAP_COLUMNS)}")
+    header = [h.strip().lower() for h in rows[0]]
+    missing = [c for c in MAP_COLUMNS if c not in header]
+    if missing:
+        raise _map_error(path, 1, missing[0], f"column is missing; expected columns "
+                         f"{', '.join(MAP_COLUMNS)} (found: {', '.join(rows[0])})")
+    col = {name: header.index(name) for name in header if name}
+    out, seen = [], {}
+    for r, cells in enumerate(rows[1:], start=2):
+        if not any(c.strip() for c in cells):
+            continue
+        cells = cells + [""] * (len(header) - len(cells))
+        get = {name: cells[j].strip() for name, j in col.items()}
+        for name in ("channel", "sensor_id"):
+            if not get[name]:
+                raise _map_error(path, r, name, "cell is empty")
+        unit = get["unit"].lower()
+        if unit not in UNITS:
+            raise _map_error(path, r, "unit", f"{get['unit']!r} is not supported; expected "
+                             "g or m/s2")
+        if get.get("direction", "Z").upper() not in ("", *S.SENSOR_DIRECTIONS):
+            raise _map_error(path, r, "direction", f"{get['direction']!r} is not supported; "
+                             "expected Z")
+        key = (get["sensor_id"].lower(), get.get("file", "").lower())
+        if key in seen:
+            raise _map_error(path, r, "sensor_id", f"{get['sensor_id']!r} appears twice "
+                             f"(already in row {seen[key]})")
+        seen[key] = r
+        out.append(ChannelRow(r, get["channel"], get["sensor_id"],
+                              _number(path, r, "x_m", get["x_m"]),
+                              _number(path, r, "y_m", get["y_m"]), UNITS[unit],
+                              get.get("file", "")))
+    if not out:
+        raise InputError(f"{path}: the channel table has no rows below its header")
+    return tuple(out)
+
+
+# ------------------------------------------------------------------------ file formats
+
+
+def _read_csv(path: Path) -> dict[str, RawChannel]:
+    import pandas as pd
+
+    try:
+        frame = pd.read_csv(path, dtype=str, keep_default_na=False)
+    except Exception as exc:  # noqa: BLE001 - pandas raises many types; report one line
+        raise InputError(f"{path}: cannot be read as CSV ({type(exc).__name__}: {exc})") \
+            from None
+    names = [str(c).strip() for c in frame.columns]
+    time_col = next((c for c in names if c.lower() == S.TIME_COLUMN), None) or next(
+        (c for c in names if c.lower().startswith("time")), None)
+    if time_col is None:
+        raise InputError(f"{path}: no time column; expected a column 'time_s' (s)")
+    block = {}
+    for j, name in enumerate(names):
+        values = pd.to_numeric(frame.iloc[:, j], errors="coerce").to_numpy(float)
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise InputError(f"{path}: row {int(bad[0]) + 2}, column {name!r}: "
+                             f"{frame.iloc[int(bad[0]), j]!r} is not a number")
+        block[name] = values
+    t = block.pop(time_col)
+    dt = _even_step(path, t, f"column {time_col!r}")
+    return {name: RawChannel(name, v, dt, float(t[0]), f"column {name!r}")
+            for name, v in block.items()}
+
+
+def _even_step(path, t: np.ndarray, where: str) -> float:
+    if t.size < 2:
+        raise InputError(f"{path}: {where}: {t.size} sample(s); at least 2 are needed")
+    step = np.diff(t)
+    dt = float(np.median(step))
+    bad = np.flatnonzero((step <= 0) | (np.abs(step - dt) > 0.01 * dt))
+    if dt <= 0 or bad.size:
+        i = int(bad[0]) + 1 if bad.size else 1
+        raise InputError(f"{path}: {where}, row {i + 2}: time {t[i]:.10g} s is not on the even "
+                         f"{dt:.6g} s grid (samples must be evenly spaced; resample the "
+                         "file in the logger software)")
+    return dt
+
+
+def _read_uff(path: Path) -> dict[str, RawChannel]:
+    import pyuff
+
+    try:
+        sets = pyuff.UFF(str(path)).read_sets()
+    except Exception as exc:  # noqa: BLE001 - pyuff raises many types; report one line
+        raise InputError(f"{path}: cannot be read as a universal file ({type(exc).__name__}: "
+                         f"{exc})") from None
+    sets = [sets] if isinstance(sets, dict) else list(sets)
+    out = {}
+    for k, ds in enumerate(sets, start=1):
+        if ds.get("type") != 58:
+            continue
+        if ds.get("abscissa_spacing", 1) != 1:
+            raise InputError(f"{path}: dataset {k}: uneven abscissa (abscissa_spacing 0); "
+                             "expected evenly sampled time data")
+        ch = RawChannel(str(ds.get("id1", "")).strip(), np.asarray(ds["data"], float).real,
+                        float(ds["abscissa_inc"]), float(ds.get("abscissa_min", 0.0)),
+                        f"dataset {k}")
+        for name in {ch.name, f"{int(ds.get('rsp_node', 0))}:{int(ds.get('rsp_dir', 0))}"}:
+            if name:
+                out.setdefault(name, ch)
+    if not out:
+        raise InputError(f"{path}: no dataset 58 (function at nodal DOF) in the file")
+    return out
+
+
+def _read_tdms(path: Path) -> dict[str, RawChannel]:
+    from nptdms import TdmsFile
+
+    try:
+        tdms = TdmsFile.read(str(path))
+    except Exception as exc:  # noqa: BLE001 - npTDMS raises many types; report one line
+        raise InputError(f"{path}: cannot be read as TDMS ({type(exc).__name__}: {exc})") \
+            from None
+    out, bare = {}, {}
+    for group in tdms.groups():
+        for channel in group.channels():
+            full = f"{group.name}/{channel.name}"
+            dt = channel.properties.get("wf_increment")
+            if dt is None:
+                raise InputError(f"{path}: channel {full!r} has no 'wf_increment' property; "
+                                 "expected waveform (evenly sampled) data")
+            ch = RawChannel(full, np.asarray(channel[:], float), float(dt),
+                            float(channel.properties.get("wf_start_offset", 0.0)),
+                            f"channel {full!r}")
+            out[full] = ch
+            bare.setdefault(channel.name, []).append(ch)
+    out.update({name: chans[0] for name, chans in bare.items() if len(chans) == 1})
+    return out
+
+
+READERS = {".csv": _read_csv, ".txt": _read_csv, ".uff": _read_uff, ".unv": _read_uff,
+           ".uf": _read_uff, ".tdms": _read_tdms}
+
+
+def read_data_file(path: str | os.PathLike) -> dict[str, RawChannel]:
+    """Every channel of a logger file, by name (see the module docstring)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such file")
+    reader = READERS.get(path.suffix.lower())
+    if reader is None:
+        raise InputError(f"{path}: unknown format {path.suffix!r}; expected "
+                         f"{', '.join(sorted(READERS))}")
+    return reader(path)
+
+
+# ------------------------------------------------------------------------ assembling
+
+
+def _resample(ch: RawChannel, target_hz: float, path) -> np.ndarray:
+    from scipy.signal import resample_poly
+
+    ratio = Fraction(target_hz * ch.dt).limit_denominator(1000)
+    if abs(float(ratio) - target_hz * ch.dt) > 1e-6 * target_hz * ch.dt:
+        raise InputError(f"{path}: {ch.where}: {1 / ch.dt:g} Hz cannot be resampled to "
+                         f"{target_hz:g} Hz by a ratio of small integers")
+    return resample_poly(ch.data, ratio.numerator, ratio.denominator)
+
+
+def _file_record(path, table_path, rows, channels, sheet: str,
+                 resample_hz: float | None) -> S.Record:
+    """The record of one data file: the mapped channels, in m/s2, one rate and length."""
+    picked = []
+    for r in rows:
+        if r.channel not in channels:
+            known = ", ".join(sorted(channels)[:20])
+            raise _map_error(table_path, r.row, "channel", f"{r.channel!r} is not a channel "
+                             f"of {path} (channels: {known})")
+        picked.append((r, channels[r.channel]))
+    rates = {round(1.0 / ch.dt, 9) for _, ch in picked}
+    if resample_hz is None and len(rates) > 1:
+        slow = min(picked, key=lambda p: 1 / p[1].dt)[1]
+        fast = max(picked, key=lambda p: 1 / p[1].dt)[1]
+        raise InputError(f"{path}: {slow.where} is sampled at {1 / slow.dt:g} Hz but "
+                         f"{fast.where} at {1 / fast.dt:g} Hz; pass --resample HZ to resample "
+                         "every channel to one rate (refused otherwise)")
+    if resample_hz is None:
+        columns = [ch.data * r.scale for r, ch in picked]
+        fs = 1.0 / picked[0][1].dt
+    else:
+        columns = [_resample(ch, resample_hz, path) * r.scale for r, ch in picked]
+        fs = float(resample_hz)
+    n = {c.size for c in columns}
+    if len(n) > 1:
+        short = min(zip(columns, picked), key=lambda p: p[0].size)
+        raise InputError(f"{path}: {short[1][1].where} has {short[0].size} samples, others "
+                         f"up to {max(n)}; every channel must cover the same time")
+    data = np.column_stack(columns)
+    return S.Record(sheet=sheet, time_s=np.round(np.arange(data.shape[0]) / fs, 9), data=data,
+                    sensor_ids=tuple(r.sensor_id for r, _ in picked), sampling_rate_hz=fs)
+
+
+def _sensors(table_path, rows) -> tuple[S.Sensor, ...]:
+    """One sensor per id; a sensor in several files (a reference) keeps one position."""
+    out: dict[str, ChannelRow] = {}
+    for r in rows:
+        first = out.setdefault(r.sensor_id, r)
+        if (first.x_m, first.y_m) != (r.x_m, r.y_m):
+            raise _map_error(table_path, r.row, "x_m", f"sensor {r.sensor_id!r} is at "
+                             f"({r.x_m:g}, {r.y_m:g}) m here but at ({first.x_m:g}, "
+                             f"{first.y_m:g}) m in row {first.row}")
+    return tuple(S.Sensor(r.sensor_id, r.x_m, r.y_m) for r in out.values())
+
+
+def import_workbook(data_paths, channel_table, *, references=(), resample_hz=None,
+                    bridge: str = "", date: str = "") -> S.FieldWorkbook:
+    """Build a field workbook (not written) from logger files and a channel table.
+
+    One data file: sheet ``ambient``. Several: a multi-setup test (``setups``), one setup per
+    file named after it, with ``references`` the sensor ids that stayed put.
+    """
+    data_paths = [Path(p) for p in data_paths]
+    rows = read_channel_table(channel_table)
+    if resample_hz is not None and not (resample_hz > 0 and math.isfinite(resample_hz)):
+        raise InputError(f"--resample: {resample_hz!r} is invalid; expected a rate in Hz > 0")
+    names = {p.name.lower() for p in data_paths}
+    for r in rows:
+        if r.file and r.file.lower() not in names:
+            raise _map_error(channel_table, r.row, "file", f"{r.file!r} is not one of the data "
+                             f"files given ({', '.join(p.name for p in data_paths)})")
+    records = []
+    for k, path in enumerate(data_paths):
+        mine = [r for r in rows if not r.file or r.file.lower() == path.name.lower()]
+        sheet = S.SHEET_AMBIENT if len(data_paths) == 1 else f"setup_{k + 1}"
+        records.append(_file_record(path, channel_table, mine, read_data_file(path), sheet,
+                                    resample_hz))
+    fs = {round(rec.sampling_rate_hz, 9) for rec in records}
+    if len(fs) > 1:
+        raise InputError(f"{', '.join(map(str, data_paths))}: the files are sampled at "
+                         f"{sorted(fs)} Hz; pass --resample HZ to bring them to one rate")
+    info = S.TestInfo(bridge=bridge, date=date, sampling_rate_hz=records[0].sampling_rate_hz)
+    sensors = _sensors(channel_table, rows)
+    if len(records) == 1:
+        return S.FieldWorkbook(path="", test_info=info, sensors=sensors, ambient=records[0])
+    refs = tuple(references)
+    if not refs:
+        raise InputError("several data files make a multi-setup test: name its reference "
+                         "sensors with --references ID,ID,...")
+    setups = tuple(S.Setup(p.stem[:31], rec, refs) for p, rec in zip(data_paths, records))
+    return S.FieldWorkbook(path="", test_info=info, sensors=sensors, setups=setups)

@@ -1,0 +1,169 @@
+"""``fe-update import``: logger files written with their own libraries, read back.
+
+Reference: the arrays each test writes (pyuff for UFF58, npTDMS for TDMS, the csv module for
+CSV), converted by hand (g x 9.80665). Nothing is compared with the importer's own output.
+"""
+
+import csv
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import pyuff
+from nptdms import ChannelObject, TdmsWriter
+
+from fe_update.errors import InputError
+from fe_update.workbook import read_workbook
+from fe_update.workbook.importer import import_workbook
+from tests.workbook.conftest import FS
+
+G = 9.80665
+N = 400
+T = np.arange(N) / FS
+SIGNALS = {"A1": 0.01 * np.sin(2 * np.pi * 3.0 * T), "A2": 0.02 * np.cos(2 * np.pi * 5.0 * T),
+           "A3": 0.005 * np.sin(2 * np.pi * 7.5 * T + 0.3)}
+
+
+def _table(path, rows, header=("channel", "sensor_id", "x_m", "y_m", "unit")):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        w.writerows(rows)
+    return path
+
+
+def _map(tmp_path, names=("A1", "A2", "A3"), units=("g", "m/s2", "g")):
+    rows = [(n, f"S{i + 1}", 4.0 * (i + 1), 0.5 * i, u) for i, (n, u) in
+            enumerate(zip(names, units))]
+    return _table(tmp_path / "map.csv", rows)
+
+
+def _expected(units=("g", "m/s2", "g")):
+    return np.column_stack([SIGNALS[n] * (G if u == "g" else 1.0)
+                            for n, u in zip(("A1", "A2", "A3"), units)])
+
+
+def write_uff(path, signals=SIGNALS, dt=1 / FS):
+    uff = pyuff.UFF(str(path))
+    for node, (name, data) in enumerate(signals.items(), start=101):
+        uff.write_sets(pyuff.prepare_58(
+            func_type=1, id1=name, rsp_node=node, rsp_dir=3, ref_node=0, ref_dir=0,
+            ord_data_type=4, abscissa_spacing=1, abscissa_min=0.0, abscissa_inc=dt,
+            data=np.asarray(data), x=np.arange(len(data)) * dt, orddenom_spec_data_type=0,
+            z_axis_spec_data_type=0,
+            ordinate_spec_data_type=12, abscissa_spec_data_type=17), mode="add")
+    return path
+
+
+def write_tdms(path, signals=SIGNALS, dts=None):
+    dts = dts or {n: 1 / FS for n in signals}
+    with TdmsWriter(str(path)) as w:
+        w.write_segment([ChannelObject("accel", n, np.asarray(d),
+                                       properties={"wf_increment": dts[n],
+                                                   "wf_start_offset": 0.0})
+                         for n, d in signals.items()])
+    return path
+
+
+def write_csv(path, signals=SIGNALS, t=T):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["time_s", *signals])
+        for i in range(t.size):
+            w.writerow([repr(float(t[i])), *(repr(float(d[i])) for d in signals.values())])
+    return path
+
+
+@pytest.mark.parametrize("writer, name", [(write_csv, "rec.csv"), (write_uff, "rec.uff"),
+                                          (write_tdms, "rec.tdms")])
+def test_each_format_round_trips_through_a_workbook(tmp_path, writer, name):
+    """Reference: the signals written by the format's own library, g converted by hand."""
+    data = writer(tmp_path / name)
+    wb = import_workbook([data], _map(tmp_path), bridge="B", date="2026-01-01")
+    assert wb.test_info.sampling_rate_hz == pytest.approx(FS)
+    assert [s.sensor_id for s in wb.sensors] == ["S1", "S2", "S3"]
+    np.testing.assert_allclose(wb.ambient.data, _expected(), rtol=1e-6, atol=1e-12)
+    from fe_update.workbook import write_workbook
+
+    write_workbook(tmp_path / "out.xlsx", wb)
+    back = read_workbook(tmp_path / "out.xlsx")
+    np.testing.assert_allclose(back.ambient.data, _expected(), rtol=1e-6, atol=1e-12)
+    assert back.sensors[1].x_m == 8.0 and back.sensors[2].y_m == 1.0
+
+
+def test_uff_channels_by_node_and_direction(tmp_path):
+    """A UFF58 channel may be named <node>:<direction> instead of its id1."""
+    data = write_uff(tmp_path / "rec.uff")
+    wb = import_workbook([data], _map(tmp_path, names=("101:3", "102:3", "103:3")))
+    np.testing.assert_allclose(wb.ambient.data, _expected(), rtol=1e-6, atol=1e-12)
+
+
+def test_different_rates_refused_unless_resampling_is_asked(tmp_path):
+    """A3 at 2 x the rate: refused with a line naming both channels; with --resample 100 the
+    3.0 Hz sine keeps its amplitude and phase (away from the record ends)."""
+    t2 = np.arange(2 * N) / (2 * FS)
+    signals = dict(SIGNALS, A3=0.005 * np.sin(2 * np.pi * 7.5 * t2 + 0.3))
+    data = write_tdms(tmp_path / "rec.tdms", signals,
+                      {"A1": 1 / FS, "A2": 1 / FS, "A3": 1 / (2 * FS)})
+    with pytest.raises(InputError, match="channel 'accel/A1'.* 100 Hz but channel 'accel/A3' "
+                                         "at 200 Hz; pass --resample"):
+        import_workbook([data], _map(tmp_path))
+    wb = import_workbook([data], _map(tmp_path), resample_hz=FS)
+    mid = slice(50, N - 50)
+    np.testing.assert_allclose(wb.ambient.data[mid, 2], _expected()[mid, 2], atol=2e-3 * G * 0.005)
+
+
+def test_multi_file_import_makes_setups(tmp_path):
+    """Two files, one reference channel each plus roving ones (the file column): a setups
+    sheet naming both records and the reference; values as written."""
+    write_csv(tmp_path / "setup1.csv", {"A1": SIGNALS["A1"], "A2": SIGNALS["A2"]})
+    write_csv(tmp_path / "setup2.csv", {"A1": SIGNALS["A1"], "A2": SIGNALS["A3"]})
+    table = _table(tmp_path / "map.csv", [
+        ("A1", "REF", 6.0, 0.0, "m/s2", ""), ("A2", "S1", 2.0, 1.0, "g", "setup1.csv"),
+        ("A2", "S2", 10.0, 1.0, "g", "setup2.csv")],
+        header=("channel", "sensor_id", "x_m", "y_m", "unit", "file"))
+    wb = import_workbook([tmp_path / "setup1.csv", tmp_path / "setup2.csv"], table,
+                         references=("REF",))
+    from fe_update.workbook import write_workbook
+
+    write_workbook(tmp_path / "ms.xlsx", wb)
+    back = read_workbook(tmp_path / "ms.xlsx")
+    assert [s.setup_id for s in back.setups] == ["setup1", "setup2"]
+    assert back.setups[1].record.sensor_ids == ("REF", "S2")
+    np.testing.assert_allclose(back.setups[1].record.data[:, 1], SIGNALS["A3"] * G,
+                               rtol=1e-12)
+
+
+@pytest.mark.parametrize("rows, fragment", [
+    ([("A1", "S1", 1.0, 0.0, "mg")], "row 2, column 'unit': 'mg' is not supported"),
+    ([("A9", "S1", 1.0, 0.0, "g")], "row 2, column 'channel': 'A9' is not a channel of"),
+    ([("A1", "S1", "abc", 0.0, "g")], "row 2, column 'x_m': 'abc' is not a number"),
+    ([("A1", "S1", 1.0, 0.0, "g"), ("A2", "S1", 2.0, 0.0, "g")], "row 3, column 'sensor_id'"),
+])
+def test_bad_channel_table_is_one_line_naming_row_and_column(tmp_path, rows, fragment):
+    data = write_csv(tmp_path / "rec.csv")
+    with pytest.raises(InputError, match=fragment):
+        import_workbook([data], _table(tmp_path / "map.csv", rows))
+
+
+def test_cli_writes_the_workbook_and_reports_bad_input_in_one_line(tmp_path):
+    """``fe-update import``: exit 0 and a readable workbook; a missing time column is one
+    line on stderr with exit code 2 and no file."""
+    data = write_uff(tmp_path / "rec.uff")
+    out = tmp_path / "wb.xlsx"
+    cmd = [sys.executable, "-m", "fe_update", "import", str(out), str(data),
+           "--channels", str(_map(tmp_path))]
+    res = subprocess.run(cmd, capture_output=True, text=True, check=False, timeout=120)
+    assert res.returncode == 0, res.stderr
+    np.testing.assert_allclose(read_workbook(out).ambient.data, _expected(), rtol=1e-6,
+                               atol=1e-12)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,A1\n0,1\n")
+    out2 = tmp_path / "wb2.xlsx"
+    res = subprocess.run([sys.executable, "-m", "fe_update", "import", str(out2), str(bad),
+                          "--channels", str(_map(tmp_path))], capture_output=True, text=True,
+                         check=False, timeout=120)
+    assert res.returncode == 2
+    assert len(res.stderr.strip().splitlines()) == 1 and "bad.csv" in res.stderr
+    assert not out2.exists()
