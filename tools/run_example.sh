@@ -4,4 +4,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
 export MPLBACKEND=Agg
-exec .venv/bin/python update_model.py --modes 7 "$@"
+exec .venv/bin/python update_model.py "$@"

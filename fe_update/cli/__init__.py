@@ -108,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def parse_and_run(_) -> int:
         args = build_parser().parse_args(argv)
+        args.command_line = ["fe-update", *(sys.argv[1:] if argv is None else argv)]
         return run_with_limits(args.func, args)
 
     return run_guarded(parse_and_run, None)

@@ -101,7 +101,7 @@ def run(args) -> int:
     if not 10 <= args.particles <= 200_000:
         raise InputError(f"--particles: {args.particles} is invalid; expected 10..200000")
     res, workbook, out = calibrate_from_args(args)
-    print(format_summary(res), flush=True)
+    print(format_summary(res, getattr(args, "command_line", None)), flush=True)
     identifications = []
     if workbook.runs and not args.skip_identify:
         identifications = identify_runs(workbook, res.updated_model, args)
@@ -117,4 +117,12 @@ def run(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     from fe_update.cli import run_guarded, run_with_limits
 
-    return run_guarded(lambda _: run_with_limits(run, build_parser().parse_args(argv)), None)
+    import sys
+
+    def parse_and_run(_) -> int:
+        args = build_parser().parse_args(argv)
+        args.command_line = ["python update_model.py",
+                             *(sys.argv[1:] if argv is None else argv)]
+        return run_with_limits(run, args)
+
+    return run_guarded(parse_and_run, None)

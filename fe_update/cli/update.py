@@ -100,7 +100,10 @@ def rerun_command(argv: list[str], modes: str) -> str:
         if a.startswith("--modes="):
             continue
         out.append(a)
-    return " ".join([*out, "--modes", modes])
+    import shlex
+
+    return " ".join([out[0], shlex.join([*out[1:], "--modes", modes])]) if out else \
+        f"--modes {modes}"
 
 
 def format_advice(res, argv: list[str] | None = None) -> list[str]:
@@ -177,7 +180,7 @@ def input_paths(args) -> tuple[str, str]:
 def run(args) -> int:
     res, _, out = calibrate_from_args(args)
     write_outputs(res, out, input_paths(args))
-    print(format_summary(res))
+    print(format_summary(res, getattr(args, "command_line", None)))
     print(f"\nwritten: {out}/ ({res.initial_model.name}.updated.toml, report.xlsx, report.html, "
           "figures/)")
     sys.stdout.flush()

@@ -66,6 +66,7 @@ def _sections(res: CalibrationResult, pngs: dict[str, bytes], vtu: list[str]) ->
                                "By Vector to 'displacement' to see the deck move.")]
                 if vtu else [])
     return [
+        *_advice(res),
         Section("Parameters", [parameters_html(res)]),
         Section("Frequencies", [_frequencies_html(t["frequencies"]),
                                 fig("frequency_comparison")]),
@@ -81,6 +82,15 @@ def _sections(res: CalibrationResult, pngs: dict[str, bytes], vtu: list[str]) ->
         Section("Genetic algorithm", [fig("ga_convergence")]),
         Section("Design points", [kit.html_table(t["design"])]),
     ]
+
+
+def _advice(res: CalibrationResult) -> list[Section]:
+    """Unidentifiable parameters and what would fix them, first (issue 12)."""
+    advice = getattr(res, "advice", None)
+    if advice is None or not advice.lines:
+        return []
+    return [Section("Read this first", [kit.paragraph(line.strip(), "note")
+                                        for line in advice.lines])]
 
 
 def render_html(res: CalibrationResult, pngs: dict[str, bytes], vtu: list[str] = ()) -> str:

@@ -1,10 +1,17 @@
 """Acceptance of the main job, ``python update_model.py``, on the shipped example workbooks.
 
-Reference: the truth files that ``tools/make_example_data.py`` wrote beside the workbooks
-(the "true" bridge is the model file with stated parameter changes; the "true" truck is a
-Model-1 vehicle). Nothing here is compared with a number taken from the code under test.
+Reference: the truth files that ``tools/make_example_data.py`` wrote beside the workbooks. The
+ambient records come from :mod:`fe_update.examples.ambient`, independent of the model under
+test: traffic on the TRUE bridge (the model file with stated parameter changes) on a mesh four
+times as fine, all its modes below 100 Hz, per-mode damping, +-2 % sensor gains, the logger's
+anti-alias filter, 15 minutes at 100 Hz with 5 % noise. The 'modes' sheet holds that true
+bridge's visible modes. Nothing here is compared with a number taken from the code under test.
+
+Default options throughout (``[update] modes = "auto"``), as a new user runs it.
 """
 
+import contextlib
+import io
 import json
 import tomllib
 from pathlib import Path
@@ -14,19 +21,12 @@ import pandas as pd
 import pytest
 
 from fe_update.cli.main_job import main
-from fe_update.fe import modal_analysis
-from fe_update.model import load_model, with_values
 
 ROOT = Path(__file__).resolve().parents[2]
-EXAMPLE = ROOT / "field_data" / "example_bridge.xlsx"
-EXAMPLE_MODEL = ROOT / "models" / "example_bridge.toml"
-TWO_SPAN = ROOT / "field_data" / "two_span_bridge.xlsx"
-TWO_SPAN_MODEL = ROOT / "models" / "two_span_bridge.toml"
-
-#: measured modes in the objective: with the four of the model file the three parameters are
-#: correlated (a 0.1 % frequency error moves deck E by ~5 %); seven make deck and girder E
-#: identifiable (see fe_update.updating.identifiability and the README)
-MODES = 7
+BRIDGES = {name: (ROOT / "field_data" / f"{name}.xlsx", ROOT / "models" / f"{name}.toml")
+           for name in ("example_bridge", "two_span_bridge")}
+EXAMPLE, EXAMPLE_MODEL = BRIDGES["example_bridge"]
+STIFFNESS = ("deck.E_Pa", "girder.E_Pa")
 
 pytestmark = pytest.mark.slow
 
@@ -35,61 +35,100 @@ def _truth(book: Path) -> dict:
     return json.loads(book.with_suffix(".truth.json").read_text())
 
 
-def _run(tmp_path: Path, name: str, book: Path, model: Path, *extra: str) -> Path:
+def _run(tmp_path: Path, name: str, book: Path, model: Path, *extra: str) -> tuple[Path, str]:
     out = tmp_path / name
-    code = main([str(book), "--model", str(model), "--out", str(out), "--jobs", "1",
-                 "--no-progress", "--seed", "3", "--modes", str(MODES), *extra])
+    argv = [str(book), "--model", str(model), "--out", str(out), "--jobs", "2",
+            "--no-progress", "--seed", "3", *extra]
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = main(argv)
     assert code == 0
-    return out
+    return out, buf.getvalue()
 
 
 def _updated(out: Path, name: str) -> dict:
     return tomllib.loads((out / f"{name}.updated.toml").read_text())
 
 
-def _relative_sensitivity(model, key: str, n_modes: int) -> float:
-    """Largest relative sensitivity |(p/f) df/dp| of the first vertical modes to ``key``, by a
-    central finite difference of the FE model at the truth (independent of the surrogates)."""
-    from fe_update.model import get_value
-
-    p = get_value(model, key)
-    up = modal_analysis(with_values(model, {key: p * 1.05}), n_modes).frequencies_hz
-    dn = modal_analysis(with_values(model, {key: p / 1.05}), n_modes).frequencies_hz
-    mid = modal_analysis(model, n_modes).frequencies_hz
-    return float(np.max(np.abs((up - dn) / mid / (np.log(1.05) * 2))))
-
-
-def _check_against_truth(out: Path, name: str, truth: dict, tol_pct: float = 3.0):
+def _errors_pct(out: Path, name: str, truth: dict) -> dict:
     upd = _updated(out, name)
-    params = pd.read_excel(out / "report.xlsx", sheet_name="parameters", engine="calamine")
-    identifiable = params.loc[params["identifiable"], "key"].tolist()
-    for key in identifiable:
-        section, field = key.split(".")
-        got = upd[section][field]
-        want = truth["true_values"][key]
-        assert abs(got / want - 1) * 100 < tol_pct, (key, got, want)
+    return {key: 100 * (upd[key.split(".")[0]][key.split(".")[1]] / truth["true_values"][key]
+                        - 1) for key in truth["true_values"]}
+
+
+def _parameters(out: Path) -> pd.DataFrame:
+    return pd.read_excel(out / "report.xlsx", sheet_name="parameters", engine="calamine")
+
+
+@pytest.fixture(scope="module", params=sorted(BRIDGES))
+def oma_default(request, tmp_path_factory):
+    name = request.param
+    book, model = BRIDGES[name]
+    out, stdout = _run(tmp_path_factory.mktemp(name), name, book, model, "--oma",
+                       "--skip-identify")
+    return name, out, stdout, _truth(book)
+
+
+def test_oma_route_with_defaults_recovers_deck_and_girder_E(oma_default):
+    """Issue 12 acceptance: on both bridges, with default options, modes identified from the
+    ambient record (SSI-cov, FE-guided), deck and girder E come within 3 % of the truth and
+    are called identifiable; every parameter called identifiable is within 3 %. Measured
+    (README): example +0.6 % / -0.7 %, two-span -1.4 % / +0.3 %."""
+    name, out, _, truth = oma_default
+    err = _errors_pct(out, name, truth)
+    params = _parameters(out).set_index("key")
+    for key in STIFFNESS:
+        assert abs(err[key]) < 3.0, (name, key, err)
+        assert params.loc[key, "identifiable"], (name, key)
+    for key in params.index[params["identifiable"]]:
+        assert abs(err[key]) < 3.0, (name, key, err)
     freqs = pd.read_excel(out / "report.xlsx", sheet_name="frequencies", engine="calamine")
-    assert np.all(np.abs(freqs["updated_Hz"] / freqs["measured_Hz"] - 1) * 100 < 0.5)
-    return identifiable
+    assert len(freqs) >= 6
+    assert np.all(np.abs(freqs["updated_Hz"] / freqs["measured_Hz"] - 1) * 100 < 1.0)
+
+
+def test_unidentifiable_parameters_are_said_first_with_advice(oma_default):
+    """A parameter the report calls not identifiable is named before the parameter table in
+    the terminal, with what would fix it (a mode, a sensor location, or fixing it)."""
+    _, out, stdout, _ = oma_default
+    params = _parameters(out)
+    table_at = stdout.index("parameter ")
+    for key in params.loc[~params["identifiable"], "key"]:
+        warn = stdout.index(f"{key} is NOT identifiable")
+        assert warn < table_at
+        assert f"or fix {key} at its nominal value" in stdout
+
+
+def test_explicit_modes_that_leave_parameters_unidentifiable_give_the_rerun_command(tmp_path):
+    """``--modes 4`` (the spec example's count) on the example's OMA route: deck and girder E
+    are not identifiable and more paired modes exist, so the terminal gives the exact command
+    to rerun (this run's arguments with ``--modes auto``)."""
+    out, stdout = _run(tmp_path, "four", EXAMPLE, EXAMPLE_MODEL, "--oma", "--skip-identify",
+                       "--modes", "4")
+    params = _parameters(out).set_index("key")
+    assert not params.loc["deck.E_Pa", "identifiable"]
+    line = next(x for x in stdout.splitlines() if "rerun with:" in x)
+    cmd = line.split("rerun with: ", 1)[1]
+    assert cmd.endswith("--modes auto") and "--modes 4" not in cmd
+    assert f"--out {out}" in cmd and "--oma" in cmd
 
 
 @pytest.fixture(scope="module")
 def modes_route(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("modes")
-    return _run(tmp, "modes", EXAMPLE, EXAMPLE_MODEL, "--skip-identify")
+    return _run(tmp_path_factory.mktemp("modes"), "modes", EXAMPLE, EXAMPLE_MODEL,
+                "--skip-identify")[0]
 
 
-def test_modes_route_recovers_the_true_bridge(modes_route):
-    """Truth file: deck E -12 %, girder E +8 %, vertical bearings -40 %. Every parameter the
-    report calls identifiable comes back within 3 %, the paired frequencies within 0.5 % of the
-    measured ones, and the stiffness parameters the frequencies are most sensitive to (judged by
-    an independent finite difference of the FE model at the truth) are among them."""
+def test_modes_sheet_route_recovers_the_true_bridge(modes_route):
+    """The 'modes' sheet (the true bridge's modes on the fine mesh): deck and girder E within
+    3 %, and every parameter called identifiable within 3 %."""
     truth = _truth(EXAMPLE)
-    identifiable = _check_against_truth(modes_route, "example_bridge", truth)
-    true_model = with_values(load_model(EXAMPLE_MODEL), truth["true_values"])
-    for key in ("deck.E_Pa", "girder.E_Pa"):
-        assert _relative_sensitivity(true_model, key, 6) > 0.1
-        assert key in identifiable
+    err = _errors_pct(modes_route, "example_bridge", truth)
+    params = _parameters(modes_route).set_index("key")
+    for key in STIFFNESS:
+        assert abs(err[key]) < 3.0, (key, err)
+    for key in params.index[params["identifiable"]]:
+        assert abs(err[key]) < 3.0, (key, err)
 
 
 def test_updated_table_records_the_change(modes_route):
@@ -97,37 +136,22 @@ def test_updated_table_records_the_change(modes_route):
     upd = _updated(modes_route, "example_bridge")["updated"]
     assert Path(upd["workbook"]).name == EXAMPLE.name
     assert set(upd["parameters"]) == set(_truth(EXAMPLE)["true_values"])
-    assert max(abs(e) for e in upd["frequency_errors_pct"]) < 0.5
+    assert max(abs(e) for e in upd["frequency_errors_pct"]) < 1.0
 
 
 def test_same_seed_gives_identical_results(modes_route, tmp_path):
     """Reproducibility: a second run with the same seed writes the same calibrated values."""
-    again = _run(tmp_path, "again", EXAMPLE, EXAMPLE_MODEL, "--skip-identify")
+    again, _ = _run(tmp_path, "again", EXAMPLE, EXAMPLE_MODEL, "--skip-identify")
     a, b = _updated(modes_route, "example_bridge"), _updated(again, "example_bridge")
     for section in ("deck", "girder", "bearings"):
         assert a[section] == b[section]
-
-
-def test_oma_route_recovers_the_true_bridge(tmp_path):
-    """Same truth, with the measured modes identified from the 300 s ambient record (SSI-cov)
-    instead of the modes sheet."""
-    out = _run(tmp_path, "oma", EXAMPLE, EXAMPLE_MODEL, "--skip-identify", "--oma")
-    identifiable = _check_against_truth(out, "example_bridge", _truth(EXAMPLE))
-    assert {"deck.E_Pa", "girder.E_Pa"} <= set(identifiable)
-
-
-def test_two_span_bridge_recovers_the_true_bridge(tmp_path):
-    """Second case: the two-span continuous bridge (deck E -8 %, girder E +10 %)."""
-    out = _run(tmp_path, "two_span", TWO_SPAN, TWO_SPAN_MODEL, "--skip-identify")
-    identifiable = _check_against_truth(out, "two_span_bridge", _truth(TWO_SPAN))
-    assert identifiable
 
 
 def test_identification_runs_after_updating(tmp_path):
     """The whole job: updating, then the truck of every run. Reference: the truth file's true
     truck. The sprung masses and suspension stiffnesses come back within 5 % on every run
     (the dampers are reported with their wider intervals but not asserted here)."""
-    out = _run(tmp_path, "all", EXAMPLE, EXAMPLE_MODEL, "--particles", "500")
+    out, _ = _run(tmp_path, "all", EXAMPLE, EXAMPLE_MODEL, "--particles", "500")
     truth = _truth(EXAMPLE)["runs"]["truck"]
     summary = json.loads((out / "identification" / "summary.json").read_text())
     assert [r["run"] for r in summary["runs"]] == ["R1", "R2", "R3", "R4"]

@@ -48,8 +48,8 @@ CASES = {
     "missing ambient and no modes": (
         lambda s: (s.pop("ambient"), s.pop("modes")),
         (
-            "sheet 'ambient' is missing (it is required unless a filled 'modes' sheet is given); "
-            "sheets found: test_info, sensors, runs, vehicles, profile, run_1"
+            "sheet 'ambient' is missing (it is required unless a filled 'modes' or 'setups' "
+            "sheet is given); sheets found: test_info, sensors, runs, vehicles, profile, run_1"
         ),
     ),
     "missing column": (

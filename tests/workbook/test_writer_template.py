@@ -104,10 +104,13 @@ def test_template_layout(tmp_path):
         "runs",
         "vehicles",
         "profile",
+        "setups",
     ]
 
     def header(name):
         return next(book[name].iter_rows(max_row=1, values_only=True))
+
+    assert header("setups") == ("setup_id", "record_sheet", "reference_sensors")
 
     assert header("sensors") == ("sensor_id", "x_m", "y_m", "direction")
     assert header("ambient") == ("time_s",)
