@@ -4,7 +4,9 @@ Bridge-like record from ``simulate_ambient``: 6 modes 3-12 Hz (bending / torsion
 3 girder lines x 4 stations), 2 % damping, 5 % sensor noise. Prints the time of each step
 (workbook read if ``field_data/example_bridge.xlsx`` exists, SSI-cov, FDD, automatic
 selection, and ``identify_modes`` end to end) beside the accuracy against the simulated
-modes (the reference). Target: < 10 s in total on the 2-core machine.
+modes (the reference). Targets (issue 12): SSI <= 2.3 s on 12 x 30k (2.33 s before issue 12),
+< 10 s in total. Also times the FE-guided identification of the shipped example workbook
+(12 x 90,000 samples, 15 minutes of traffic) with the model file's FE guide, wall and CPU.
 
 Run: ``python benchmarks/oma_example.py``
 """
@@ -50,6 +52,25 @@ class _Record:
         self.sensor_ids = tuple(f"S{i + 1:02d}" for i in range(data.shape[1]))
 
 
+def guided_example(example: Path) -> None:
+    """FE-guided identification of the example workbook's 15-minute ambient record."""
+    if not example.exists():
+        return
+    from fe_update.model import load_model
+    from fe_update.oma import fe_guide
+    from fe_update.workbook import read_workbook
+
+    wb = read_workbook(example)
+    guide = fe_guide(load_model(ROOT / "models" / "example_bridge.toml"), wb.sensor_xy,
+                     max_hz=40.0)
+    t0, c0 = time.perf_counter(), time.process_time()
+    res = identify_modes(wb.ambient, guide_frequencies_hz=guide.frequencies_hz,
+                         guide_shapes=guide.shapes)
+    print(f"example workbook {wb.ambient.data.shape}, FE-guided: {time.perf_counter() - t0:6.2f}"
+          f" s wall, {time.process_time() - c0:6.2f} s CPU, {res.frequencies_hz.size} modes "
+          f"({int(res.guided.sum())} recovered with the guide)")
+
+
 def main() -> None:
     rng = np.random.default_rng(2024)
     shapes = bridge_shapes()
@@ -91,7 +112,8 @@ def main() -> None:
     select_modes(poles, n_orders=res.max_order // 2)
     t_sel = time.perf_counter() - t0
 
-    print(f"SSI-cov (pyOMA2, br={res.block_rows}, orders 0..{res.max_order}): {t_ssi:6.2f} s")
+    print(f"SSI-cov (pyOMA2, br={res.block_rows}, orders 0..{res.max_order}): {t_ssi:6.2f} s  "
+          f"(target <= 2.3 s; 2.33 s before issue 12)")
     print(f"FDD (pyOMA2, nxseg={fdd_segment_length(acc.shape[0])}):            {t_fdd:6.2f} s")
     print(f"automatic selection ({poles.orders.size} poles):              {t_sel:6.2f} s")
     print(f"identify_modes end to end (incl. decimation):  {t_total:6.2f} s  (target < 10 s)")
@@ -100,6 +122,7 @@ def main() -> None:
     print(f"identify_modes with freq_range_hz=(2, 12.5):   {time.perf_counter() - t0:6.2f} s  "
           f"(decimated to {banded.sampling_rate_hz:g} Hz, br={banded.block_rows}, "
           f"{banded.frequencies_hz.size} modes)")
+    guided_example(example)
     pairing = pair_modes(res.shapes, shapes, measured_freqs=res.frequencies_hz, fe_freqs=FREQS)
     print(f"reference: {FREQS.size} simulated modes; identified {res.frequencies_hz.size}, "
           f"paired {len(pairing.pairs)}")

@@ -1,9 +1,11 @@
 """Read time of a field-test workbook: openpyxl vs calamine (and "auto") side by side.
 
-Uses ``field_data/example_bridge.xlsx`` if it exists, otherwise writes a workbook with
-12 sensors x 30,000 samples (ambient, 100 Hz, 5 min) into a temporary folder. Reference
-measured in the same run: the openpyxl engine (pandas' default). Also times the zip/XML safety
-scan on its own, and checks that both engines return identical arrays.
+Writes a workbook with 12 sensors x 30,000 samples (ambient, 100 Hz, 5 min: the size of the
+issue-12 target, read <= 1.5 s; 1.52 s before issue 12) into a temporary folder; with
+``--example`` it reads ``field_data/example_bridge.xlsx`` instead (now 12 x 90,000 samples,
+15 minutes, plus the runs). Reference measured in the same run: the openpyxl engine (pandas'
+default). Also times the zip/XML safety scan on its own, prints CPU times (the steadier
+figure on a shared machine), and checks that both engines return identical arrays.
 
     python benchmarks/read_workbook.py [--repeat 3] [--samples 30000] [--sensors 12]
 """
@@ -50,12 +52,17 @@ def synthetic(path: Path, n_samples: int, n_sensors: int, rng: np.random.Generat
     write_workbook(path, wb)
 
 
-def best_of(repeat: int, func) -> tuple[float, object]:
-    times, result = [], None
+CPU_TIMES: dict = {}
+
+
+def best_of(repeat: int, func, label: str = "") -> tuple[float, object]:
+    times, cpu, result = [], [], None
     for _ in range(repeat):
-        start = time.perf_counter()
+        start, c0 = time.perf_counter(), time.process_time()
         result = func()
         times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - c0)
+    CPU_TIMES[label] = min(cpu)
     return min(times), result
 
 
@@ -66,11 +73,11 @@ def main() -> None:
     parser.add_argument("--sensors", type=int, default=12)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
-        "--synthetic", action="store_true", help="ignore field_data/example_bridge.xlsx"
+        "--example", action="store_true", help="read field_data/example_bridge.xlsx instead"
     )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        if EXAMPLE.exists() and not args.synthetic:
+        if EXAMPLE.exists() and args.example:
             path = EXAMPLE
         else:
             path = Path(tmp) / "bench.xlsx"
@@ -81,17 +88,20 @@ def main() -> None:
         scan, _ = best_of(args.repeat, lambda: check_xlsx_container(path))
         results = {}
         for engine in ("openpyxl", "calamine", "auto"):
-            results[engine] = best_of(args.repeat, lambda e=engine: read_workbook(path, e))
+            results[engine] = best_of(args.repeat, lambda e=engine: read_workbook(path, e), engine)
         wb = results["openpyxl"][1]
         n, m = wb.ambient.data.shape if wb.ambient is not None else (0, len(wb.sensors))
         print(
             f"workbook: {path.name}, {size:.1f} MiB, ambient {n} samples x {m} sensors, "
             f"{len(wb.runs)} runs; best of {args.repeat}"
         )
-        print(f"{'engine':<10} {'read s':>8} {'vs openpyxl':>12}")
+        print(f"{'engine':<10} {'read s':>8} {'CPU s':>8} {'vs openpyxl':>12}")
         ref = results["openpyxl"][0]
         for engine, (seconds, _) in results.items():
-            print(f"{engine:<10} {seconds:8.3f} {ref / seconds:11.1f}x")
+            print(f"{engine:<10} {seconds:8.3f} {CPU_TIMES[engine]:8.3f} {ref / seconds:11.1f}x")
+        if not args.example:
+            print(f"target (issue 12, 12 x 30k): auto <= 1.5 s; before issue 12: 1.52 s -> "
+                  f"now {results['auto'][0]:.2f} s wall, {CPU_TIMES['auto']:.2f} s CPU")
         print(f"zip/XML safety scan alone: {scan:.3f} s (included in every read above)")
         a, b = results["openpyxl"][1], results["calamine"][1]
         same = all(

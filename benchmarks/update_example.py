@@ -6,7 +6,9 @@
 Prints the wall time of every stage (design FE runs, surface fits, validation runs, GA, FE
 check, reports) and, as the reference measured in the same run, the time of one FE modal
 analysis of the example model times the number of FE runs (the cost of a serial loop over
-the same runs). Target: < 60 s on 2 cores.
+the same runs). Default options (``modes = "auto"``, modes sheet); ``--oma`` identifies the
+modes from the 15-minute ambient record instead. Target (issue 12): < 30 s with "auto"
+(26.1 s before issue 12 with --modes 7). CPU time of the main process is printed too.
 
 Reports: the same calibration result is written twice, by today's report writer (3-D mode
 shapes, ParaView files, figures drawn in parallel) and, as the reference, by the writer before
@@ -111,6 +113,7 @@ def main(argv=None) -> int:
     p.add_argument("--workbook", default=str(ROOT / "field_data" / "example_bridge.xlsx"))
     p.add_argument("--model", default=str(ROOT / "models" / "example_bridge.toml"))
     p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--oma", action="store_true", help="modes from the ambient record (OMA)")
     args = p.parse_args(argv)
     if not Path(args.workbook).exists():
         print(f"{args.workbook} does not exist: generate the example data first "
@@ -121,9 +124,9 @@ def main(argv=None) -> int:
     wb = read_workbook(args.workbook)
     t_read = time.perf_counter() - t0
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     res = update_bridge_model(model, wb, workbook_name=args.workbook, source_model=args.model,
-                              n_jobs=args.jobs, progress=False)
+                              n_jobs=args.jobs, progress=False, use_oma=args.oma)
     t_update = time.perf_counter() - t0
     t_report, cpu_report, reference = best_report_times(res, REPEATS)
 
@@ -150,7 +153,10 @@ def main(argv=None) -> int:
         print(f"  reference: reports before issue 15 ({REFERENCE_COMMIT}, 2-D only, serial) "
               f"{reference[0]:.2f} s wall, {reference[1]:.2f} s CPU  (target: no more) {ok}")
     total = t_read + t_update + t_report
-    print(f"  total                    {total:8.2f} s   (target < 60 s on 2 cores)")
+    print(f"  total                    {total:8.2f} s   (target < 30 s with modes = \"auto\"; "
+          f"26.1 s before issue 12); main-process CPU {time.process_time() - c0:.2f} s")
+    print(f"  modes used: {len(res.mode_choice.used)} of {len(res.mode_choice.rows)} measured "
+          f"(modes = {res.mode_choice.setting!r})")
     print(f"reference: one FE modal analysis {t_one:.3f} s x {c.n_forward_runs} runs = "
           f"{t_one * c.n_forward_runs:.2f} s serial")
     for row in res.parameters:
