@@ -21,7 +21,7 @@ from fe_update.fe.modal import mac_matrix
 from fe_update.model import load_model
 from fe_update.oma import fe_guide, guide_report, identify_modes
 from fe_update.oma.selection import complex_mac_matrix
-from fe_update.workbook import read_workbook
+from fe_update.workbook import Record, read_workbook
 
 ROOT = Path(__file__).resolve().parents[2]
 BRIDGES = ("example_bridge", "two_span_bridge")
@@ -104,7 +104,41 @@ def test_guide_report_names_every_miss(identified):
     assert rows
     for r in rows:
         assert (r["measured"] >= 0) != bool(r["reason"])
-    assert res.guided.any()
+
+
+def _found(res, truth) -> int:
+    t = truth["modes"]
+    hits = 0
+    for i in _visible(truth):
+        j = _match(res, truth, i)
+        if j >= 0:
+            assert abs(res.frequencies_hz[j] / t["frequencies_hz"][i] - 1) < 0.01
+            hits += 1
+    return hits
+
+
+def test_guide_recovers_modes_the_automatic_selection_misses_on_short_records():
+    """With 15 minutes every visible mode below 30 Hz is found without help; on the three
+    5-minute excerpts of the example's record the automatic selection misses some (measured:
+    bending 3, bending 5, torsion 5 in the first, bending 3 in the third). With the FE guide
+    each excerpt gives at least as many correct modes (within 1 %, MAC > 0.85 with the TRUE
+    shape), and at least two more in all."""
+    book = ROOT / "field_data" / "example_bridge.xlsx"
+    wb = read_workbook(book)
+    truth = json.loads(book.with_suffix(".truth.json").read_text())
+    guide = fe_guide(load_model(ROOT / "models" / "example_bridge.toml"), wb.sensor_xy,
+                     max_hz=40.0)
+    a = wb.ambient
+    plain = guided = 0
+    for start in range(0, a.n_samples - 29_999, 30_000):
+        part = Record("ambient", a.time_s[start:start + 30_000], a.data[start:start + 30_000],
+                      a.sensor_ids, a.sampling_rate_hz)
+        n_plain = _found(identify_modes(part), truth)
+        n_guided = _found(identify_modes(part, guide_frequencies_hz=guide.frequencies_hz,
+                                         guide_shapes=guide.shapes), truth)
+        assert n_guided >= n_plain
+        plain, guided = plain + n_plain, guided + n_guided
+    assert guided >= plain + 2
 
 
 def test_longitudinal_mode_not_reported(identified):
