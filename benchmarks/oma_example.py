@@ -100,9 +100,10 @@ def main() -> None:
     fdd = FDD(name="FDD", nxseg=fdd_segment_length(acc.shape[0]), method_SD="per")
     setup.add_algorithms(ssi, fdd)
     with quiet_pyoma():
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         setup.run_by_name("SSIcov")
         t_ssi = time.perf_counter() - t0
+        c_ssi = time.process_time() - c0
         t0 = time.perf_counter()
         setup.run_by_name("FDD")
         t_fdd = time.perf_counter() - t0
@@ -113,7 +114,7 @@ def main() -> None:
     t_sel = time.perf_counter() - t0
 
     print(f"SSI-cov (pyOMA2, br={res.block_rows}, orders 0..{res.max_order}): {t_ssi:6.2f} s  "
-          f"(target <= 2.3 s; 2.33 s before issue 12)")
+          f"wall, {c_ssi:6.2f} s CPU (target <= 2.3 s; 2.33 s before issue 12)")
     print(f"FDD (pyOMA2, nxseg={fdd_segment_length(acc.shape[0])}):            {t_fdd:6.2f} s")
     print(f"automatic selection ({poles.orders.size} poles):              {t_sel:6.2f} s")
     print(f"identify_modes end to end (incl. decimation):  {t_total:6.2f} s  (target < 10 s)")
