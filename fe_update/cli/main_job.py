@@ -115,9 +115,9 @@ def run(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from fe_update.cli import run_guarded, run_with_limits
-
     import sys
+
+    from fe_update.cli import run_guarded, run_with_limits
 
     def parse_and_run(_) -> int:
         args = build_parser().parse_args(argv)

@@ -45,7 +45,7 @@ class ExampleSpec:
     fs_hz: float = 100.0
     noise_ratio: float = 0.05
     n_sheet_modes: int = 8
-    ambient: AmbientSpec = AmbientSpec()
+    ambient: AmbientSpec = field(default_factory=AmbientSpec)
     sensor_fractions: tuple[float, ...] = (0.25, 0.5, 0.75)
     date: str = "2026-11-12"
     seed: int = 20261112

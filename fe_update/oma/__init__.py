@@ -9,11 +9,11 @@ from fe_update.oma.synthetic import modal_forces_from_deck_loads, simulate_ambie
 __all__ = [
     "FEGuide",
     "GuideSettings",
-    "fe_guide",
-    "guide_report",
     "ModePairing",
     "OMAResult",
     "SelectionSettings",
+    "fe_guide",
+    "guide_report",
     "identify_modes",
     "lowest_modes",
     "modal_forces_from_deck_loads",

@@ -63,7 +63,7 @@ def multisetup(tmp_path_factory):
 
 def test_workbook_round_trip_of_setups(multisetup):
     """The setups sheet and the setup records read back as written (sensor subsets)."""
-    _, _, sensors, book, _ = multisetup
+    _, _, _, book, _ = multisetup
     wb = read_workbook(book)
     assert [s.setup_id for s in wb.setups] == ["S1", "S2", "S3"]
     assert wb.ambient is None

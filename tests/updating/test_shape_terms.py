@@ -5,10 +5,11 @@ sheet made from the TRUE bridge on a mesh twice as fine as the model's (not the 
 test), with sensors on every girder line near both bearings and at the quarter points.
 """
 
+import tomllib
+
 import numpy as np
 import pytest
 import tomli_w
-import tomllib
 
 from fe_update.fe import modal_analysis
 from fe_update.fe.modal import mac_matrix
