@@ -23,10 +23,14 @@ SENSOR_X = (4.0, 8.0, 12.0, 16.0, 20.0)
 
 
 def coarse_model_file(folder: Path, **update) -> Path:
-    """The example model with a coarser mesh (fast FE runs); ``update`` edits [update]."""
+    """The example model with a coarser mesh (fast FE runs); ``update`` edits [update].
+
+    The synthetic 'modes' sheets below come from this very mesh, so there is no
+    discretisation error to correct: ``mesh_correction`` is off unless ``update`` says so.
+    """
     data = tomllib.loads((ROOT / "models" / "example_bridge.toml").read_text())
     data["mesh"] = {"elements_per_span": 12, "elements_per_girder_bay": 1}
-    data["update"].update(update)
+    data["update"].update({"mesh_correction": False, **update})
     path = folder / "coarse_bridge.toml"
     path.write_text(tomli_w.dumps(data))
     return path
