@@ -75,6 +75,22 @@ def true_model(model: BridgeModel, changes: dict[str, float]) -> BridgeModel:
 AMBIENT_STREAM = 1
 
 
+#: draws of the former white-noise ambient record (40 load points, 300 s at 100 Hz)
+FORMER_LOAD_POINTS = 40
+FORMER_SAMPLES = 30_000
+
+
+def skip_former_ambient_draws(rng: np.random.Generator, n_sensors: int) -> None:
+    """Advance ``rng`` past what the former ambient generator drew from the example's stream
+    (load-point x and y, the point loads, the sensor noise), so that the truck runs, drawn
+    next from the same stream, are exactly those shipped before the ambient record moved to
+    its own stream."""
+    rng.random(FORMER_LOAD_POINTS)
+    rng.random(FORMER_LOAD_POINTS)
+    rng.standard_normal((FORMER_SAMPLES, FORMER_LOAD_POINTS))
+    rng.standard_normal((FORMER_SAMPLES, n_sensors))
+
+
 def make_ambient(true: BridgeModel, sensors, spec: ExampleSpec):
     """Ambient record of the true bridge. Returns (Record, AmbientTruth)."""
     rng = np.random.default_rng([spec.seed, AMBIENT_STREAM])
@@ -115,6 +131,7 @@ def make_field_test(model: BridgeModel, spec: ExampleSpec, run_maker=None):
     true = true_model(model, spec.changes)
     sensors = sensor_layout(model, spec.sensor_fractions)
     ambient, amb = make_ambient(true, sensors, spec)
+    skip_former_ambient_draws(rng, len(sensors))
     modes, shapes = amb.modes, amb.shapes_at_sensors
     vis = visible_modes(modes, shapes, spec.n_sheet_modes)
     sheet_modes = MeasuredModes(
