@@ -228,7 +228,25 @@ def identify_modes(
     if max_order < 2 or order_step < 1:
         raise InputError(f"max_order {max_order} / order_step {order_step}: expected >= 2 / >= 1")
     f_lo, f_hi = _band(freq_range_hz, guide, fs)
+    setup, br, max_order = _decimated_setup(data, fs, f_lo, f_hi, max_order, block_rows)
+    _run_ssi_and_fdd(setup, br, max_order, order_step)
+    poles, n_orders = _band_poles(setup["SSIcov"].result, order_step, f_lo, f_hi)
+    selection = select_modes(poles, n_orders=n_orders, settings=settings)
+    guided = np.zeros(selection.frequencies_hz.size, dtype=bool)
+    if guide is not None and guide_shapes is not None:
+        shapes_g = np.atleast_2d(np.asarray(guide_shapes, dtype=float))
+        if shapes_g.shape != (guide.size, data.shape[1]):
+            raise InputError(f"guide_shapes: shape {shapes_g.shape}; expected (n_guide="
+                             f"{guide.size}, n_sensors={data.shape[1]})")
+        recovered = recover_guided_modes(poles, selection, guide, shapes_g, n_orders,
+                                         guide_settings)
+        selection, guided = recovered.selection, recovered.guided
+    return _result(setup, selection, guided, poles, guide, ids, br, max_order)
 
+
+def _decimated_setup(data, fs, f_lo, f_hi, max_order, block_rows):
+    """The pyOMA2 setup of the demeaned record decimated to about OVERSAMPLING x the band's
+    top, its Hankel block rows and the model order they allow."""
     setup = SingleSetup(data - data.mean(axis=0), fs=fs)
     with quiet_pyoma():
         for q in _decimation_factors(fs, f_hi):
@@ -241,7 +259,12 @@ def identify_modes(
             f"ambient record: {setup.Ndat} samples at {fs_used:g} Hz are too few for "
             f"{br} block rows; expected at least {10 * br} (a longer record)"
         )
-    max_order = min(int(max_order), br * n_ch)
+    return setup, br, min(int(max_order), br * n_ch)
+
+
+def _run_ssi_and_fdd(setup, br: int, max_order: int, order_step: int) -> None:
+    """Covariance-driven SSI over the orders (no pyOMA2 hard criteria: the selection is
+    ours) and FDD with ~30 half-overlapping segments."""
     ssi = SSI(
         name="SSIcov",
         method="cov",
@@ -255,7 +278,10 @@ def identify_modes(
     with quiet_pyoma():
         setup.run_by_name("SSIcov")
         setup.run_by_name("FDD")
-    res = setup["SSIcov"].result
+
+
+def _band_poles(res, order_step: int, f_lo: float, f_hi: float):
+    """The SSI poles of every order (out-of-band frequencies as nan) and the order count."""
     orders = np.arange(res.Fn_poles.shape[1]) * order_step
     fn = res.Fn_poles.T
     in_band = (fn >= f_lo) & (fn <= f_hi)
@@ -265,32 +291,26 @@ def identify_modes(
         res.Xi_poles.T,
         np.transpose(res.Phi_poles, (1, 0, 2)),
     )
-    selection = select_modes(poles, n_orders=orders.size - 1, settings=settings)
-    guided = np.zeros(selection.frequencies_hz.size, dtype=bool)
-    if guide is not None and guide_shapes is not None:
-        shapes_g = np.atleast_2d(np.asarray(guide_shapes, dtype=float))
-        if shapes_g.shape != (guide.size, n_ch):
-            raise InputError(f"guide_shapes: shape {shapes_g.shape}; expected (n_guide="
-                             f"{guide.size}, n_sensors={n_ch})")
-        recovered = recover_guided_modes(poles, selection, guide, shapes_g, orders.size - 1,
-                                         guide_settings)
-        selection, guided = recovered.selection, recovered.guided
+    return poles, orders.size - 1
 
+
+def _result(setup, selection, guided, poles, guide, ids, br, max_order) -> OMAResult:
+    """The complete :class:`OMAResult` with the FDD cross-check and the diagrams' data."""
+    n_ch = len(ids)
     fdd_res = setup["FDD"].result
     freqs = np.asarray(fdd_res.freq, dtype=float)
     sv = np.real(np.einsum("iif->if", fdd_res.S_val)) ** 2  # pyOMA2 stores sqrt of the SVs
-    fdd_f = _fdd_peaks(selection.frequencies_hz, freqs, sv[0])
     return OMAResult(
         frequencies_hz=selection.frequencies_hz,
         damping_ratios=selection.damping_ratios,
         shapes=real_normalise(selection.shapes).reshape(-1, n_ch),
         mpc=selection.mpc,
         sensor_ids=ids,
-        fdd_frequencies_hz=fdd_f,
+        fdd_frequencies_hz=_fdd_peaks(selection.frequencies_hz, freqs, sv[0]),
         n_orders_present=selection.n_orders_present,
         guide_index=_guide_index(selection.frequencies_hz, guide),
         guided=guided,
-        sampling_rate_hz=fs_used,
+        sampling_rate_hz=float(setup.fs),
         block_rows=int(br),
         max_order=int(max_order),
         stabilisation=StabilisationData(

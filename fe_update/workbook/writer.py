@@ -141,74 +141,10 @@ def write_workbook(path: str | os.PathLike, wb: S.FieldWorkbook) -> None:
     record_sheets = _record_sheets(wb)
 
     def fill(book: Workbook) -> None:
-        info = wb.test_info
-        _sheet(
-            book,
-            S.SHEET_TEST_INFO,
-            S.TEST_INFO_COLUMNS,
-            [
-                ("bridge", info.bridge),
-                ("date", info.date),
-                ("sampling_rate_hz", info.sampling_rate_hz),
-                ("acceleration_unit", info.acceleration_unit),
-            ],
-        )
-        _sheet(
-            book,
-            S.SHEET_SENSORS,
-            S.SENSOR_COLUMNS,
-            [(s.sensor_id, s.x_m, s.y_m, s.direction) for s in wb.sensors],
-        )
-        if wb.ambient is not None:
-            book.create_sheet(S.SHEET_AMBIENT)
-        if wb.modes is not None:
-            m = wb.modes
-            _sheet(
-                book,
-                S.SHEET_MODES,
-                S.MODE_COLUMNS + m.sensor_ids,
-                [
-                    (num, float(f), None if np.isnan(d) else float(d) * 100.0, *map(float, shape))
-                    for num, f, d, shape in zip(
-                        m.mode_numbers, m.frequencies_hz, m.damping_ratios, m.shapes, strict=True
-                    )
-                ],
-            )
-        if wb.runs:
-            _sheet(
-                book,
-                S.SHEET_RUNS,
-                S.RUN_COLUMNS,
-                [
-                    (
-                        r.run_id,
-                        r.vehicle_id,
-                        r.speed_kmh,
-                        r.lane_y_m,
-                        r.direction,
-                        r.record_sheet,
-                        r.entry_time_s,
-                    )
-                    for r in wb.runs
-                ],
-            )
-        if wb.vehicles:
-            _sheet(
-                book,
-                S.SHEET_VEHICLES,
-                S.VEHICLE_COLUMNS,
-                [
-                    (
-                        v.vehicle_id,
-                        v.axle_count,
-                        v.axle_spacing_m,
-                        v.track_width_m,
-                        v.front_axle_load_kN,
-                        v.rear_axle_load_kN,
-                    )
-                    for v in wb.vehicles.values()
-                ],
-            )
+        for name, header, rows in _table_sheets(wb):
+            _sheet(book, name, header, rows)
+            if name == S.SHEET_SENSORS and wb.ambient is not None:
+                book.create_sheet(S.SHEET_AMBIENT)
         if wb.profile is not None:
             _profile(book, wb.profile)
         if wb.setups:
@@ -224,6 +160,35 @@ def write_workbook(path: str | os.PathLike, wb: S.FieldWorkbook) -> None:
     atomic_save(
         path, fill, {name: record_sheet_xml(rec, unit) for name, rec in record_sheets.items()}
     )
+
+
+def _table_sheets(wb: S.FieldWorkbook) -> list[tuple[str, tuple, list]]:
+    """(sheet, header, rows) of test_info, sensors and, where present, modes, runs and
+    vehicles, in the workbook's sheet order."""
+    info = wb.test_info
+    out = [(S.SHEET_TEST_INFO, S.TEST_INFO_COLUMNS,
+            [("bridge", info.bridge), ("date", info.date),
+             ("sampling_rate_hz", info.sampling_rate_hz),
+             ("acceleration_unit", info.acceleration_unit)]),
+           (S.SHEET_SENSORS, S.SENSOR_COLUMNS,
+            [(s.sensor_id, s.x_m, s.y_m, s.direction) for s in wb.sensors])]
+    if wb.modes is not None:
+        m = wb.modes
+        out.append((S.SHEET_MODES, S.MODE_COLUMNS + m.sensor_ids,
+                    [(num, float(f), None if np.isnan(d) else float(d) * 100.0,
+                      *map(float, shape))
+                     for num, f, d, shape in zip(m.mode_numbers, m.frequencies_hz,
+                                                 m.damping_ratios, m.shapes, strict=True)]))
+    if wb.runs:
+        out.append((S.SHEET_RUNS, S.RUN_COLUMNS,
+                    [(r.run_id, r.vehicle_id, r.speed_kmh, r.lane_y_m, r.direction,
+                      r.record_sheet, r.entry_time_s) for r in wb.runs]))
+    if wb.vehicles:
+        out.append((S.SHEET_VEHICLES, S.VEHICLE_COLUMNS,
+                    [(v.vehicle_id, v.axle_count, v.axle_spacing_m, v.track_width_m,
+                      v.front_axle_load_kN, v.rear_axle_load_kN)
+                     for v in wb.vehicles.values()]))
+    return out
 
 
 def _record_sheets(wb: S.FieldWorkbook) -> dict[str, S.Record]:
