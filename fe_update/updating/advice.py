@@ -61,10 +61,19 @@ def _unit(shapes: np.ndarray) -> np.ndarray:
     return shapes / np.linalg.norm(shapes, axis=-1, keepdims=True)
 
 
+def _signed_steps(model, keys, x: np.ndarray) -> np.ndarray:
+    """(n_params,) relative steps: +STEP inside the bounds, -STEP at the upper bound."""
+    upper = {p.key: p.upper for p in model.update.parameters}
+    return np.array([-STEP if x[j] * (1.0 + STEP) > upper.get(k, np.inf) else STEP
+                     for j, k in enumerate(keys)])
+
+
 def fe_sensitivity(model, keys, x: np.ndarray, sensor_xy: np.ndarray, n_modes: int,
                    n_jobs: int = 1) -> FESensitivity:
-    """Forward differences of the FE model at ``x`` (n_params,), natural units: one run at x
-    and one per parameter at x_j (1 + STEP); modes followed by MAC on the deck grid."""
+    """One-sided differences of the FE model at ``x`` (n_params,), natural units: one run at x
+    and one per parameter at x_j (1 + h_j), h_j = STEP, or -STEP where that would cross the
+    parameter's upper bound (a calibrated value may sit on it); modes followed by MAC on the
+    deck grid."""
     from fe_update.oma.guided import fe_guide
     from fe_update.updating.forward import FEForward, model_at
 
@@ -75,15 +84,16 @@ def fe_sensitivity(model, keys, x: np.ndarray, sensor_xy: np.ndarray, n_modes: i
     n = min(n_modes, base.frequencies_hz.size)
     f0, g0 = base.frequencies_hz[:n], _unit(base.shapes[:n, n_s:])
     forward = FEForward(model, tuple(keys), points, n + 4, n_jobs=n_jobs)
-    freqs, shapes = forward(x * (1.0 + STEP * np.eye(x.size)))
+    h = _signed_steps(model, keys, x)
+    freqs, shapes = forward(x * (1.0 + np.diag(h)))
     S = np.zeros((n, x.size))
     deriv = np.zeros((n, len(grid), x.size))
     for j in range(x.size):
         pert = _unit(shapes[j, :, n_s:])
         match = np.argmax((g0 @ pert.T) ** 2, axis=1)
-        S[:, j] = np.log(freqs[j, match] / f0) / np.log1p(STEP)
+        S[:, j] = np.log(freqs[j, match] / f0) / np.log1p(h[j])
         sign = np.sign(np.sum(g0 * pert[match], axis=1))[:, None]
-        deriv[:, :, j] = (sign * pert[match] - g0) / np.log1p(STEP)
+        deriv[:, :, j] = (sign * pert[match] - g0) / np.log1p(h[j])
     raw = np.abs(base.shapes[:n])
     seen = raw[:, :n_s].max(axis=1) / raw[:, n_s:].max(axis=1)
     return FESensitivity(f0, base.descriptions[:n], S, _unit(base.shapes[:n, :n_s]), g0,
