@@ -13,8 +13,10 @@ with exit code 128 + the signal number (:mod:`fe_update.cli.interrupt`).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import sys
+from collections.abc import Iterator
 
 from fe_update.errors import InputError, ModelError
 
@@ -72,6 +74,18 @@ def run_with_limits(func, args) -> int:
         return func(args)
 
 
+@contextlib.contextmanager
+def about(source) -> Iterator[None]:
+    """Name ``source`` (the input file the block's work comes from) in a ModelError raised
+    inside the block, so that a physically unusable input says which file it is."""
+    try:
+        yield
+    except ModelError as exc:
+        if str(exc).startswith(str(source)):
+            raise
+        raise ModelError(f"{source}: {exc}") from None
+
+
 def run_guarded(func, args) -> int:
     """Run a subcommand; user-facing errors become one line and exit code 2, a stopping
     signal one line and 128 + its number (worker processes stopped, outputs released)."""
@@ -90,13 +104,17 @@ def run_guarded(func, args) -> int:
                 return int(func(args) or 0)
             finally:
                 stop.finishing()  # a signal from here on would only break the clean-up
-        except (InputError, ModelError) as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        except KeyboardInterrupt as exc:
-            stop_workers()
-            print(interrupted_message(exc, bool(outputs.published())), file=sys.stderr)
-            return exit_code(exc)
+        except (KeyboardInterrupt, Exception) as exc:
+            interruption = stop.interruption(exc)
+            if interruption is not None:
+                stop_workers()
+                print(interrupted_message(interruption, bool(outputs.published())),
+                      file=sys.stderr)
+                return exit_code(interruption)
+            if isinstance(exc, (InputError, ModelError)):
+                print(f"error: {exc}", file=sys.stderr)
+                return 2
+            raise
         finally:
             outputs.end_run()
 

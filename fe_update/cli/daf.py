@@ -9,11 +9,20 @@ from __future__ import annotations
 from pathlib import Path
 
 from fe_update.cli.progress import TerminalProgress
-from fe_update.daf.studies import run_study
+from fe_update.budget import require
+from fe_update.cli import about
+from fe_update.daf.budget import study_estimate
+from fe_update.daf.studies import n_cells, run_study
 from fe_update.daf.study_file import load_study
 from fe_update.errors import InputError
+from fe_update.finite import require_finite
 from fe_update.outputs import RunOutputs
 from fe_update.report.daf import write_report
+
+
+#: table columns that hold results (parameter columns may be empty for some rows)
+RESULT_COLUMNS = ("f1_hz", "static_peak", "dynamic_peak_mean", "daf_mean", "daf_std",
+                  "daf_p95", "loss_of_contact_fraction", "midspan_peak_mean_m")
 
 
 def register(subparsers) -> None:
@@ -40,9 +49,15 @@ def run(args) -> int:
     outputs = RunOutputs([args.study])
     outputs.folder(args.out)  # checked and locked before any work
     study = load_study(args.study, seed=args.seed, samples=args.samples, jobs=args.jobs)
+    require(study_estimate(study, n_cells(study), str(args.study)))  # refused before the first cell
     progress = TerminalProgress(quiet=args.quiet)
-    result = run_study(study, progress=progress)
+    with about(args.study):
+        result = run_study(study, progress=progress)
     progress.close()
+    results = [c for c in RESULT_COLUMNS if c in result.table.columns]
+    require_finite(f"{args.study}: the study", "a cell's passages did not stay finite; check the "
+                   "bridge and vehicle values for a near-zero mass or an extreme stiffness",
+                   **{c: result.table[c].to_numpy(float) for c in results})
     with outputs.staged() as tmp:
         write_report(result, tmp["--out"])
     out = Path(args.out).resolve()

@@ -15,8 +15,14 @@ import json
 
 from fe_update.cli.progress import TerminalProgress
 from fe_update.errors import InputError
+from fe_update.finite import require_finite
 from fe_update.identify.workbook_runs import identify_options, identify_workbook_run, select_run
 from fe_update.report.identify import write_report
+
+
+#: why an identification's estimate stops being finite, and what to change
+IDENTIFY_DIVERGED = ("the filter's passages or weights overflowed; check the record, the "
+                     "run's speed and lane and the vehicles row")
 
 
 def register(subparsers) -> None:
@@ -72,6 +78,8 @@ def run(args: argparse.Namespace) -> int:
                    f"Model-{options.vehicle_model})")
     res = identify_workbook_run(wb, bridge, args.run, options, seed=args.seed,
                                 profile_interpolation=args.profile_interpolation)
+    require_finite(f"{args.workbook}: run {res.run_id}", IDENTIFY_DIVERGED, mean=res.mean,
+                   std=res.std, ci95=res.ci95)
     progress.stage("writing the report")
     with outputs.staged() as tmp:  # --out and --json together, all or nothing
         write_report(res, tmp["--out"])

@@ -49,12 +49,23 @@ class _Handler:
 
     def __init__(self) -> None:
         self.fired = False
+        #: the signal that stopped the run (None: not stopped by a signal)
+        self.received: int | None = None
 
     def __call__(self, signum, _frame) -> None:
         if self.fired:
             return
         self.fired = True
+        self.received = int(signum)
         raise Interrupted(signum)
+
+    def interruption(self, exc: BaseException) -> KeyboardInterrupt | None:
+        """The interruption behind ``exc``: ``exc`` itself when it is one, an
+        :class:`Interrupted` when a signal arrived and ``exc`` is what the unwinding raised
+        instead (e.g. joblib reporting the workers it killed), else None."""
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        return Interrupted(self.received) if self.received is not None else None
 
     def finishing(self) -> None:
         """The command returned or raised: signals from now on are ignored."""

@@ -20,6 +20,7 @@ import json
 from pathlib import Path
 
 from fe_update.errors import InputError
+from fe_update.finite import require_finite
 
 #: FE modes used by the VBI forward model of the identification stage
 IDENTIFY_MODES = 20
@@ -104,7 +105,12 @@ def run(args) -> int:
     print(format_summary(res), flush=True)
     identifications = []
     if workbook.runs and not args.skip_identify:
+        from fe_update.cli.identify import IDENTIFY_DIVERGED
+
         identifications = identify_runs(workbook, res.updated_model, args)
+        for r in identifications:
+            require_finite(f"{args.workbook}: run {r.run_id}", IDENTIFY_DIVERGED, mean=r.mean,
+                           std=r.std, ci95=r.ci95)
         print(format_identification(identifications))
     write_all(res, identifications, out, input_paths(args))
     written = f"{res.initial_model.name}.updated.toml, report.xlsx, report.html, figures/"

@@ -16,6 +16,7 @@ import json
 import numpy as np
 
 from fe_update.errors import InputError
+from fe_update.finite import require_finite
 
 
 def register(subparsers) -> None:
@@ -38,6 +39,7 @@ def read_sensor_positions(path: str) -> tuple[list[str], np.ndarray]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from fe_update.cli import about
     from fe_update.fe.modal import modal_analysis
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs
@@ -49,8 +51,12 @@ def run(args: argparse.Namespace) -> int:
     model = load_model(args.model)
     sensor_ids, points = ([], None) if args.sensors is None else \
         read_sensor_positions(args.sensors)
-    modes = modal_analysis(model, n_modes=args.modes)
+    with about(args.model):
+        modes = modal_analysis(model, n_modes=args.modes)
     shapes = None if points is None else modes.vertical_at(points)
+    require_finite(f"{args.model}: the modal analysis", "the eigen solution overflowed; check "
+                   "the stiffness and mass values", frequencies_hz=modes.frequencies_hz,
+                   shapes=modes.shapes)
 
     print(f"{model.name}: {modes.n_modes} modes, {modes.bridge.n_dof} DOFs")
     print(f"{'mode':>4}  {'frequency Hz':>12}  description")

@@ -17,6 +17,7 @@ import json
 import numpy as np
 
 from fe_update.errors import InputError
+from fe_update.finite import require_finite
 
 #: FE modes computed per identified mode asked for (lateral / longitudinal ones are invisible)
 FE_MODES_PER_MODE = 2
@@ -109,6 +110,10 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.modes is not None:
         result = lowest_modes(result, args.modes)
+    require_finite(f"{args.workbook}: sheet 'ambient'", "the identification overflowed; check "
+                   "the record for constant or clipped channels", frequencies_hz=
+                   result.frequencies_hz, damping_ratios=result.damping_ratios,
+                   shapes=result.shapes)
     pairing = None
     if fe is not None:
         pairing = pair_modes(result.shapes, fe_shapes, measured_freqs=result.frequencies_hz,

@@ -13,9 +13,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from fe_update.cli import about
 from fe_update.errors import InputError
+from fe_update.finite import require_finite
 from fe_update.outputs import RunOutputs
 from fe_update.scenario import prepare
+
+
+#: why a passage's response stops being finite, and what to change
+DIVERGED = ("the time integration overflowed; check the bridge and vehicle values for a "
+            "near-zero mass or an extreme stiffness, and solver.dt_s")
 
 
 def register(subparsers) -> None:
@@ -53,8 +60,12 @@ def run(args) -> int:
         raise InputError(f"--samples = {args.samples}: expected an integer >= 1")
     outputs = RunOutputs([args.scenario])
     outputs.folder(args.out)  # checked and locked before any work
-    setup = prepare(args.scenario, seed=args.seed, samples=args.samples)
-    res = setup.stepper.simulate(record_vehicle=False)
+    with about(args.scenario):
+        setup = prepare(args.scenario, seed=args.seed, samples=args.samples)
+        res = setup.stepper.simulate(record_vehicle=False)
+    require_finite(f"{args.scenario}: the passage", DIVERGED, displacement_m=res.disp_m,
+                   velocity_m_s=res.vel_m_s, acceleration_m_s2=res.acc_m_s2,
+                   contact_force_N=res.contact_N)
     out = Path(args.out)
     with outputs.staged() as staged:
         tmp = staged["--out"]

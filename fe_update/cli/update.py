@@ -108,6 +108,7 @@ def calibrate_from_args(args):
     of ``fe-update update`` and ``update_model.py``. Returns (CalibrationResult, workbook,
     output folder)."""
     from fe_update.model import load_model
+    from fe_update.model.schema import check_update_start
     from fe_update.outputs import RunOutputs
     from fe_update.updating.calibrate import update_bridge_model
     from fe_update.workbook import read_workbook
@@ -119,6 +120,7 @@ def calibrate_from_args(args):
     if model.update is None or not model.update.parameters:
         raise InputError(f"{args.model}: no [[update.parameters]] to calibrate; add at least "
                          "one (key, lower, upper)")
+    check_update_start(model, str(args.model))
     options = _options(model, args)
     workbook = read_workbook(args.workbook)
     res = update_bridge_model(model, workbook, workbook_name=str(args.workbook),

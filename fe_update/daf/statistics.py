@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fe_update.errors import ModelError
+
 #: the percentile reported beside mean and standard deviation
 DAF_PERCENTILE = 95.0
 
@@ -31,7 +33,9 @@ def _as_3d(histories: np.ndarray, name: str) -> np.ndarray:
     if x.shape[0] < 1 or x.shape[1] < 1:
         raise ValueError(f"{name}: shape {x.shape} has no samples or no time steps")
     if not np.all(np.isfinite(x)):
-        raise ValueError(f"{name}: contains non-finite values")
+        raise ModelError(f"{name}: {int(np.sum(~np.isfinite(x)))} of {x.size} values are NaN or "
+                         "infinite; the passages did not stay finite: check the bridge and "
+                         "vehicle values for a near-zero mass or an extreme stiffness")
     return x
 
 
@@ -119,7 +123,10 @@ def daf_statistics(samples) -> DAFStatistics:
     """Mean, standard deviation (ddof 1) and 95th percentile of DAF samples ``(n_samples,)``."""
     d = np.asarray(samples, dtype=float).ravel()
     if d.size == 0 or not np.all(np.isfinite(d)):
-        raise ValueError(f"daf_statistics: {d.size} samples, all must be finite (got {d!r})")
+        raise ModelError(f"DAF samples: {int(np.sum(~np.isfinite(d)))} of {d.size} are NaN or "
+                         "infinite (expected at least one, all finite); the passages did not "
+                         "stay finite: check the bridge and vehicle values for a near-zero mass "
+                         "or an extreme stiffness")
     std = float((d - d[0]).std(ddof=1)) if d.size > 1 else 0.0  # shifted: see above
     return DAFStatistics(samples=d, mean=float(d.mean()), std=std,
                          p95=float(np.percentile(d, DAF_PERCENTILE)), n_samples=int(d.size))

@@ -16,7 +16,9 @@ from __future__ import annotations
 import re
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import ConfigDict, Field, model_validator
+
+from fe_update.validation import StrictModel
 
 #: longest span, m (the longest suspension span is under 2.1 km)
 MAX_SPAN_M = 5000.0
@@ -44,8 +46,11 @@ Density = Annotated[float, Field(ge=0, le=MAX_DENSITY)]
 Section = Annotated[float, Field(gt=0, le=MAX_SECTION_M)]
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+class _Strict(StrictModel):
+    """The validation layer's base (unknown keys refused, frozen, finite numbers), strict for
+    every field: a bool is not a number, 4.0 is not a count, 7 is not a name."""
+
+    model_config = ConfigDict(strict=True)
 
 
 class Geometry(_Strict):
@@ -237,20 +242,28 @@ def _valid_in_section(model: BridgeModel, key: str, value: float) -> bool:
 
 
 def _check_update(model: BridgeModel) -> None:
-    """Cross-field checks of ``[update]``: a seed numpy accepts, bounds that contain the
-    model's value and lie inside the key's physical range."""
-    from fe_update.model.access import get_value
-
+    """Cross-field checks of ``[update]``: a seed numpy accepts, bounds that are valid values
+    of their key (see also :func:`check_update_start`)."""
     if model.update.seed < 0:
         raise ValueError(f"update.seed: {model.update.seed} is invalid; expected an integer "
                          ">= 0")
     for p in model.update.parameters:
-        value = get_value(model, p.key)
-        if not p.lower <= value <= p.upper:
-            raise ValueError(f"update.parameters key {p.key!r}: the model's value {value:g} "
-                             f"lies outside the bounds [{p.lower:g}, {p.upper:g}]; expected "
-                             "lower <= value <= upper")
         for name, bound in (("lower", p.lower), ("upper", p.upper)):
             if not _valid_in_section(model, p.key, bound):
                 raise ValueError(f"update.parameters key {p.key!r}: {name} {bound:g} is not a "
                                  f"valid value of {p.key} (outside its physical range)")
+
+
+def check_update_start(model: BridgeModel, source: str) -> None:
+    """Before an updating run: every ``[[update.parameters]]`` range contains the model's
+    value (the starting point). Not a schema rule, because a model used for a modal analysis
+    or a VBI run may carry an ``[update]`` table written for other values."""
+    from fe_update.errors import InputError
+    from fe_update.model.access import get_value
+
+    for p in model.update.parameters if model.update is not None else ():
+        value = get_value(model, p.key)
+        if not p.lower <= value <= p.upper:
+            raise InputError(f"{source}: update.parameters key {p.key!r}: the model's value "
+                             f"{value:g} lies outside the bounds [{p.lower:g}, {p.upper:g}]; "
+                             "expected lower <= value <= upper (the updating starts there)")

@@ -266,6 +266,10 @@ class RoadSpec(StrictModel):
         if not n_min < n_max:
             raise ValueError(f"road.band_cycles_m = {list(self.band_cycles_m)}: expected "
                              "[n_min, n_max] with n_min < n_max")
+        if self.rough and n_max > 0.5 / self.dx_m * (1 + 1e-9):
+            raise ValueError(f"road.band_cycles_m: upper {n_max:g} cycles/m is above the road "
+                             f"grid's Nyquist 1/(2 road.dx_m) = {0.5 / self.dx_m:g} cycles/m; "
+                             "lower it or refine road.dx_m")
         return self
 
     @property

@@ -34,6 +34,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 from scipy.stats import qmc
 
+from fe_update.finite import require_finite
 from fe_update.errors import InputError
 from fe_update.oma.pairing import ModePairing
 from fe_update.updating.design import Alpha, Design, Face, build_design, to_coded, to_natural
@@ -486,6 +487,9 @@ def update_bridge_model(model: BridgeModel, workbook, *, workbook_name: str,
                         progress=progress)
     cal = calibrate(forward, space, meas.frequencies_hz[order], meas.shapes[order], options)
     cal = _with_notes(cal, notes)
+    require_finite("model updating", "the FE runs or the response surfaces overflowed; check "
+                   "the [update] bounds and the measured modes", updated_parameters=cal.updated,
+                   updated_frequencies_hz=cal.updated_hz, updated_mac=cal.updated_mac)
     values = dict(zip(space.keys, map(float, cal.updated)))
     stamp = timestamp or datetime.now(UTC).isoformat(timespec="seconds")
     updated_table = Updated(

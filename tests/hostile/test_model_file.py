@@ -28,9 +28,9 @@ CASES = [
      ["mesh.elements_per_span", "1000000"]),
     ("wide_deck", "deck_width_m = 9.0", "deck_width_m = 1e5", ["geometry.deck_width_m"]),
     ("girders_bool", "girder_count = 4", "girder_count = true",
-     ["geometry.girder_count", "true is a boolean", "integer"]),
+     ["geometry.girder_count", "True", "integer"]),
     ("thickness_bool", "thickness_m = 0.20", "thickness_m = false",
-     ["deck.thickness_m", "false is a boolean", "number"]),
+     ["deck.thickness_m", "False", "number"]),
     ("girders_float", "girder_count = 4", "girder_count = 4.5", ["geometry.girder_count"]),
     ("girders_string", "girder_count = 4", 'girder_count = "4"', ["geometry.girder_count"]),
     ("name_nul", 'name = "example_bridge"', 'name = "a\\u0000b"', ["name", "file name"]),
@@ -40,8 +40,6 @@ CASES = [
     ("name_number", 'name = "example_bridge"', "name = 7", ["name", "7"]),
     ("spans_table", "spans_m = [24.0]", "spans_m = 24.0", ["geometry.spans_m"]),
     ("deck_not_table", "[deck]\n", "deck = 3\n[deckx]\n", ["deck"]),
-    ("bounds_exclude_value", "lower = 1.8e10", "lower = 2.7e10",
-     ["deck.E_Pa", "outside the bounds"]),
     ("bound_unphysical", "lower = 2.0e8", "lower = -1.0",
      ["bearings.vertical_N_m", "physical range"]),
     ("bound_inf", "upper = 3.4e10", "upper = inf", ["upper", "finite"]),
@@ -79,7 +77,7 @@ def test_hostile_model_is_one_line_naming_file_and_key(case, tmp_path, capsys):
 
 
 @pytest.mark.parametrize("raw, words", [
-    (b'name = "\xff\xfe"\n', ["not UTF-8", "0xff"]),
+    (b'name = "\xff\xfe"\n', ["not UTF-8"]),
     (b"\xef\xbb\xbfname = 1\n", ["not valid TOML"]),  # a BOM: tomllib refuses it
     (b"name = \"x\"\n" * 2, ["not valid TOML"]),
     (b"\x00" * 64, ["not valid TOML"]),
@@ -93,9 +91,23 @@ def test_model_file_that_is_not_toml_text(raw, words, tmp_path, capsys):
     assert all(w in err[0] for w in words), err[0]
 
 
+def test_update_bounds_must_contain_the_starting_value(tmp_path, capsys, monkeypatch):
+    """A cross-field check of the updating run (not of the file: a model used for a modal
+    analysis may carry bounds written for other values)."""
+    monkeypatch.chdir(ROOT)
+    path = _write(tmp_path, "lower = 1.8e10", "lower = 2.7e10")
+    assert main(["modal", str(path), "--modes", "2"]) == 0
+    capsys.readouterr()
+    assert main(["update", "--model", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {path}: ")
+    assert "deck.E_Pa" in err[0] and "outside the bounds" in err[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
+
+
 def test_a_model_path_that_is_a_folder(tmp_path, capsys):
     assert main(["modal", str(tmp_path)]) == 2
-    assert "is a folder" in capsys.readouterr().err
+    assert "is not a file" in capsys.readouterr().err
 
 
 def test_a_single_girder_names_the_key_not_the_bearings():

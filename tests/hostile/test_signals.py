@@ -157,3 +157,33 @@ def test_a_second_run_on_the_same_out_stops_at_once(tmp_path):
     assert len(second.stderr_lines) == 1
     assert "another fe-update run" in second.stderr and str(first.pid) in second.stderr
     assert not out.exists() and not list(tmp_path.glob(f"*{LOCK_SUFFIX}"))
+
+
+def test_an_error_raised_while_unwinding_a_signal_is_reported_as_the_interruption(capsys):
+    """joblib may turn the interruption into another exception while it kills its workers
+    (e.g. a worker reported dead); the run was still interrupted: 143 and one line."""
+    import os
+    import time
+
+    from fe_update.cli import run_guarded
+
+    def stopped_then_failing(_):
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)
+        except KeyboardInterrupt:
+            raise RuntimeError("a worker died unexpectedly") from None
+
+    assert run_guarded(stopped_then_failing, None) == 143
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("interrupted (SIGTERM)")
+
+
+def test_a_bug_without_a_signal_still_shows_its_traceback():
+    from fe_update.cli import run_guarded
+
+    def bug(_):
+        raise RuntimeError("a programming error")
+
+    with pytest.raises(RuntimeError):
+        run_guarded(bug, None)
