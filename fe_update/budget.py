@@ -35,7 +35,13 @@ FLOAT = 8
 
 
 class BudgetError(InputError):
-    """A job refused before it started because it would exceed a work limit."""
+    """A job refused before it started because it would exceed a work limit; ``about``
+    names the kind of input whose size it is ("model", "ambient", ...; see
+    :attr:`Estimate.about`)."""
+
+    def __init__(self, message: str, about: str = ""):
+        super().__init__(message)
+        self.about = about
 
 
 @dataclass(frozen=True)
@@ -52,13 +58,16 @@ class Estimate:
 
     ``what`` names the job and its size (e.g. "FE modal analysis of 'x' (1,471 DOFs)"),
     ``memory_bytes`` the peak of the arrays it holds, ``steps`` its time steps × batch
-    members (0: not a stepping job), ``hint`` the input that sets the size.
+    members (0: not a stepping job), ``hint`` the input that sets the size, ``about`` the
+    kind of input file (the command layer names the file).
     """
 
     what: str
     memory_bytes: float
     steps: float = 0.0
     hint: str = ""
+    #: the kind of input the size comes from ("model", "ambient", "scenario", "study")
+    about: str = ""
 
 
 _current = Limits()
@@ -106,12 +115,12 @@ def require(estimate: Estimate) -> Estimate:
         raise BudgetError(
             f"{estimate.what}: needs about {format_bytes(estimate.memory_bytes)} of memory, "
             f"more than the limit of {format_bytes(lim.memory_bytes)}; refused before "
-            f"starting ({hint}raise the limit with --max-memory-gb)")
+            f"starting ({hint}raise the limit with --max-memory-gb)", estimate.about)
     if not estimate.steps <= lim.steps:
         raise BudgetError(
             f"{estimate.what}: needs about {format_count(estimate.steps)} time steps x batch "
             f"members, more than the limit of {format_count(lim.steps)}; refused before "
-            f"starting ({hint}raise the limit with --max-steps)")
+            f"starting ({hint}raise the limit with --max-steps)", estimate.about)
     return estimate
 
 

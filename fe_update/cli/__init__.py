@@ -75,13 +75,34 @@ def run_with_limits(func, args) -> int:
 
 
 @contextlib.contextmanager
-def about(source) -> Iterator[None]:
-    """Name ``source`` (the input file the block's work comes from) in a ModelError raised
-    inside the block, so that a physically unusable input says which file it is."""
+def about(source=None, **by_kind) -> Iterator[None]:
+    """Name the input file in an error raised by the block's work, so that a physically
+    unusable input or one too large to process says which file it is.
+
+    ``source``: the file a :class:`ModelError` (and any work-budget refusal) comes from;
+    ``by_kind``: files by the kind of input a :class:`~fe_update.budget.BudgetError` is about
+    (``model=``, ``ambient=``), e.g. ``about(model=args.model, ambient=args.workbook)``.
+    A numpy ``LinAlgError`` (a singular system) becomes a ModelError naming ``source``.
+    """
+    from numpy.linalg import LinAlgError
+
+    from fe_update.budget import BudgetError
+
     try:
         yield
+    except LinAlgError as exc:  # a system the file's values make numerically singular
+        if source is None:
+            raise
+        raise ModelError(f"{source}: the equations of the run are numerically singular "
+                         f"({exc}); check the file for extreme values (a near-zero or huge "
+                         "stiffness, mass or damping)") from None
+    except BudgetError as exc:
+        where = by_kind.get(exc.about, source)
+        if where is None or str(exc).startswith(str(where)):
+            raise
+        raise BudgetError(f"{where}: {exc}", exc.about) from None
     except ModelError as exc:
-        if str(exc).startswith(str(source)):
+        if source is None or str(exc).startswith(str(source)):
             raise
         raise ModelError(f"{source}: {exc}") from None
 

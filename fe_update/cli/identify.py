@@ -56,6 +56,9 @@ def _options(args):
 
 
 def run(args: argparse.Namespace) -> int:
+    from fe_update.cli import about
+    from fe_update.budget import require
+    from fe_update.cli.checks import check_runs_on_deck, check_sensors_on_deck, identify_estimate
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs
     from fe_update.vbi.bridge import fe_bridge
@@ -69,11 +72,15 @@ def run(args: argparse.Namespace) -> int:
     outputs.folder(args.out)
     outputs.file(args.json, "--json")
     wb = read_workbook(args.workbook)
-    select_run(wb, args.run)  # a bad --run fails before the FE work
+    run = select_run(wb, args.run)  # a bad --run fails before the FE work
     model = load_model(args.model)
+    check_sensors_on_deck(wb.path, wb.sensors, model, args.model)
+    check_runs_on_deck(wb, model, args.model, [run])
+    require(identify_estimate(wb, run, options, model.geometry.total_length_m, args.modes))
     progress = TerminalProgress(quiet=args.quiet)  # after the inputs are known to be good
     progress.stage(f"FE modes of the bridge ({args.modes})")
-    bridge = fe_bridge(model, args.modes)
+    with about(args.model):
+        bridge = fe_bridge(model, args.modes)
     progress.stage(f"identifying the truck ({options.n_particles} particles, "
                    f"Model-{options.vehicle_model})")
     res = identify_workbook_run(wb, bridge, args.run, options, seed=args.seed,

@@ -49,12 +49,19 @@ def build_parser() -> argparse.ArgumentParser:
 def identify_runs(workbook, model, args) -> list:
     """Identify the truck of every run of ``workbook`` over the calibrated ``model``
     (:func:`fe_update.identify.workbook_runs.identify_all_runs`)."""
+    from fe_update.budget import require
+    from fe_update.cli import about
+    from fe_update.cli.checks import identify_estimate
     from fe_update.cli.progress import TerminalProgress
     from fe_update.identify.workbook_runs import identify_all_runs, identify_options
     from fe_update.vbi.bridge import fe_bridge
 
-    bridge = fe_bridge(model, IDENTIFY_MODES)
+    with about(args.model):
+        bridge = fe_bridge(model, IDENTIFY_MODES)
     options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles)
+    for run in workbook.runs:
+        require(identify_estimate(workbook, run, options, model.geometry.total_length_m,
+                                  IDENTIFY_MODES))
     seed = 0 if args.seed is None else int(args.seed)
     progress = TerminalProgress(quiet=args.no_progress)
     runs = progress.sequence("runs", len(workbook.runs))

@@ -29,28 +29,30 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def read_sensor_positions(path: str) -> tuple[list[str], np.ndarray]:
-    """Sensor ids and (n_sensors, 2) x_m, y_m from the workbook's ``sensors`` sheet."""
-    from fe_update.workbook import read_sensors
-
-    sensors = read_sensors(path)
+def sensor_positions(sensors) -> tuple[list[str], np.ndarray]:
+    """Sensor ids and (n_sensors, 2) x_m, y_m of the workbook's ``sensors`` sheet."""
     ids = [str(s.sensor_id) for s in sensors]
     return ids, np.array([[s.x_m, s.y_m] for s in sensors], dtype=float).reshape(-1, 2)
 
 
 def run(args: argparse.Namespace) -> int:
     from fe_update.cli import about
+    from fe_update.cli.checks import check_sensors_on_deck
     from fe_update.fe.modal import modal_analysis
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs
+    from fe_update.workbook import read_sensors
 
     if args.modes < 1:
         raise InputError(f"--modes: {args.modes} is invalid; expected an integer >= 1")
     outputs = RunOutputs([args.model, args.sensors])
     outputs.file(args.json, "--json")  # checked and locked before any work
     model = load_model(args.model)
-    sensor_ids, points = ([], None) if args.sensors is None else \
-        read_sensor_positions(args.sensors)
+    sensor_ids, points = [], None
+    if args.sensors is not None:
+        sensors = read_sensors(args.sensors)
+        check_sensors_on_deck(args.sensors, sensors, model, args.model)
+        sensor_ids, points = sensor_positions(sensors)
     with about(args.model):
         modes = modal_analysis(model, n_modes=args.modes)
     shapes = None if points is None else modes.vertical_at(points)

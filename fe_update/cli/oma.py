@@ -86,6 +86,9 @@ def _print_table(result, pairing) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from fe_update.oma.identify import identify_modes, lowest_modes
+    from fe_update.cli import about
+    from fe_update.cli.checks import check_ambient_signal, check_sensors_on_deck
+    from fe_update.model import load_model
     from fe_update.oma.pairing import pair_modes
     from fe_update.outputs import RunOutputs
     from fe_update.report.oma import write_plots
@@ -101,13 +104,17 @@ def run(args: argparse.Namespace) -> int:
     if wb.ambient is None:
         raise InputError(f"{args.workbook}: sheet 'ambient' is missing; 'oma' needs an ambient "
                          "record")
+    check_ambient_signal(wb)
     fe = fe_shapes = None
     if args.model:
+        check_sensors_on_deck(wb.path, wb.sensors, load_model(args.model), args.model)
         n_fe = max(MIN_FE_MODES, FE_MODES_PER_MODE * (args.modes or 0))
-        fe, fe_shapes = _fe_modes(args.model, wb.sensors, n_fe)
-    result = identify_modes(
-        wb.ambient, guide_frequencies_hz=None if fe is None else fe.frequencies_hz
-    )
+        with about(args.model):
+            fe, fe_shapes = _fe_modes(args.model, wb.sensors, n_fe)
+    with about(ambient=args.workbook):
+        result = identify_modes(
+            wb.ambient, guide_frequencies_hz=None if fe is None else fe.frequencies_hz
+        )
     if args.modes is not None:
         result = lowest_modes(result, args.modes)
     require_finite(f"{args.workbook}: sheet 'ambient'", "the identification overflowed; check "

@@ -107,6 +107,12 @@ def calibrate_from_args(args):
     """Read the model and the workbook named by ``args`` and calibrate: the shared first half
     of ``fe-update update`` and ``update_model.py``. Returns (CalibrationResult, workbook,
     output folder)."""
+    from fe_update.cli import about
+    from fe_update.cli.checks import (
+        check_ambient_signal,
+        check_runs_on_deck,
+        check_sensors_on_deck,
+    )
     from fe_update.model import load_model
     from fe_update.model.schema import check_update_start
     from fe_update.outputs import RunOutputs
@@ -123,10 +129,16 @@ def calibrate_from_args(args):
     check_update_start(model, str(args.model))
     options = _options(model, args)
     workbook = read_workbook(args.workbook)
-    res = update_bridge_model(model, workbook, workbook_name=str(args.workbook),
-                              source_model=str(args.model), n_modes=args.modes,
-                              use_oma=args.oma, options=options, n_jobs=args.jobs,
-                              progress=TerminalProgress(quiet=args.no_progress))
+    check_sensors_on_deck(workbook.path, workbook.sensors, model, args.model)
+    if args.oma or workbook.modes is None:
+        check_ambient_signal(workbook)
+    if not getattr(args, "skip_identify", True):  # update_model.py identifies every run
+        check_runs_on_deck(workbook, model, args.model)
+    with about(model=args.model, ambient=args.workbook):
+        res = update_bridge_model(model, workbook, workbook_name=str(args.workbook),
+                                  source_model=str(args.model), n_modes=args.modes,
+                                  use_oma=args.oma, options=options, n_jobs=args.jobs,
+                                  progress=TerminalProgress(quiet=args.no_progress))
     return res, workbook, out
 
 

@@ -74,7 +74,8 @@ def modal_estimate(model: BridgeModel, n_modes: int) -> Estimate:
               + ASSEMBLY_BYTES_PER_SHELL * float(n_x - 1) * (n_y - 1)
               + 2 * FLOAT * float(n_dof) * (2 * n_modes + 20))
     return Estimate(
-        what=(f"FE modal analysis of {model.name!r} ({n_x} x {n_y} deck stations, about "
+        about="model",
+        what=(f"FE modal analysis of model {model.name!r} ({n_x} x {n_y} deck stations, about "
               f"{n_dof:,} DOFs, {n_modes} modes)"),
         memory_bytes=memory,
         hint="use fewer mesh.elements_per_span, mesh.elements_per_girder_bay or modes")

@@ -20,7 +20,9 @@ import numpy as np
 from pyoma2.algorithms import FDD, SSI
 from pyoma2.setup.single import SingleSetup
 
+from fe_update.budget import require
 from fe_update.errors import InputError
+from fe_update.oma.checks import signal_problem, ssi_estimate
 from fe_update.oma.selection import (
     Poles,
     SelectionSettings,
@@ -137,6 +139,9 @@ def _check_record(record) -> tuple[np.ndarray, float, tuple[str, ...]]:
         raise InputError(f"ambient record: sampling_rate_hz {fs} must be > 0")
     if len(ids) < 1:
         raise InputError("ambient record: no sensor channels; expected at least one")
+    problem = signal_problem(data, ids)
+    if problem is not None:
+        raise InputError(f"{getattr(record, 'sheet', 'ambient')} record: {problem}")
     return data, fs, ids
 
 
@@ -232,6 +237,7 @@ def identify_modes(
             f"{br} block rows; expected at least {10 * br} (a longer record)"
         )
     max_order = min(int(max_order), br * n_ch)
+    require(ssi_estimate(f"{getattr(record, 'sheet', 'ambient')} record", setup.Ndat, n_ch, br))
     ssi = SSI(
         name="SSIcov",
         method="cov",

@@ -89,10 +89,59 @@ class BridgeSpec(StrictModel):
 
 
 # ---------------------------------------------------------------------------- vehicles
+#: plausible values of a road vehicle, by the unit at the end of the key's name (longest
+#: suffix first): outside them the vehicle's equations are numerically singular (a tyre of
+#: 1e-208 N/m beside a 1e6 N/m suspension) or the vehicle is not a road vehicle
+VEHICLE_RANGES = (
+    ("_kg_m2", 0.1, 1e8, "kg m2"), ("_kg_m", 0.1, 1e5, "kg/m"), ("_kg", 0.1, 1e6, "kg"),
+    ("_Ns_m", 0.0, 1e8, "N s/m"), ("_Nm2", 1e2, 1e14, "N m2"), ("_N_m", 1e2, 1e10, "N/m"),
+    ("_N", 1.0, 1e8, "N"), ("_m", 0.0, 50.0, "m"),
+)
+#: run keys, not vehicle values
+_NOT_RANGED = ("speed_kmh", "lane_y_m", "direction", "type")
+
+
+def _range_of(key: str):
+    return next((r for r in VEHICLE_RANGES if key.endswith(r[0])), None)
+
+
+def check_vehicle_ranges(spec) -> None:
+    """Every vehicle value lies in :data:`VEHICLE_RANGES` (ValueError naming the key)."""
+    for key, value in spec.model_dump().items():
+        rng = None if key in _NOT_RANGED else _range_of(key)
+        if rng is None or value is None:
+            continue
+        for v in value if isinstance(value, list) else [value]:
+            if not rng[1] <= v <= rng[2]:
+                raise ValueError(f"vehicle.{key}: {v!r} {rng[3]} is outside the range of a road "
+                                 f"vehicle [{rng[1]:g}, {rng[2]:g}] {rng[3]}")
+
+
+def check_vehicle_geometry(spec) -> None:
+    """Axles on the body, the centre of gravity between the axles (ValueError naming keys)."""
+    front, spacing = (getattr(spec, k, None) for k in ("front_axle_from_body_front_m",
+                                                       "axle_spacing_m"))
+    length = getattr(spec, "body_length_m", None)
+    if None not in (front, spacing, length) and front + spacing > length + 1e-9:
+        raise ValueError(f"vehicle.front_axle_from_body_front_m + vehicle.axle_spacing_m = "
+                         f"{front + spacing:g} m puts the rear axle beyond the body "
+                         f"(body_length_m = {length:g} m)")
+    cg = getattr(spec, "front_axle_to_cg_m", None)
+    if cg is not None and spacing is not None and cg > spacing:
+        raise ValueError(f"vehicle.front_axle_to_cg_m = {cg:g} m lies behind the rear axle "
+                         f"(axle_spacing_m = {spacing:g} m); expected 0..axle_spacing_m")
+
+
 class _VehicleBase(StrictModel):
     speed_kmh: Speed | None = None
     lane_y_m: Number = 0.0
     direction: Literal[1, -1] = 1
+
+    @model_validator(mode="after")
+    def _plausible(self):
+        check_vehicle_ranges(self)
+        check_vehicle_geometry(self)
+        return self
 
     #: keys that describe the run, not the vehicle (left out of the vehicle builders)
     RUN_KEYS: ClassVar[tuple[str, ...]] = ("type", "speed_kmh", "lane_y_m", "direction")

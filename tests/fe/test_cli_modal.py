@@ -71,7 +71,7 @@ def test_sensor_off_deck_exit_2(tmp_path, capsys):
     book = _sensor_workbook(tmp_path / "bad.xlsx", [("A1", 12.0, 0.0), ("A2", 30.0, 0.0)])
     out = tmp_path / "m.json"
     assert main(["modal", str(EXAMPLE), "--sensors", str(book), "--json", str(out)]) == 2
-    _one_error_line(capsys, "point 1 at (x=30 m, y=0 m) is off the deck")
+    _one_error_line(capsys, "sheet 'sensors', sensor 'A2': (x_m, y_m) = (30, 0) is off the deck")
     assert not out.exists()
 
 

@@ -84,7 +84,8 @@ def test_a_mesh_past_the_limit_is_refused_in_one_line_with_the_estimate(tmp_path
     assert main(["modal", str(path), "--max-memory-gb", "1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
-    assert "5001 x 9 deck stations" in err[0] and "needs about" in err[0]
+    assert err[0].startswith(f"error: {path}: ") and "5001 x 9 deck stations" in err[0]
+    assert "needs about" in err[0]
     assert "limit of 1.0 GiB" in err[0] and "--max-memory-gb" in err[0]
     est = modal_estimate(load_model(path), 10).memory_bytes
     assert f"{est / 2**30:.1f} GiB" in err[0]
