@@ -8,9 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from fe_update.cli.progress import TerminalProgress
 from fe_update.budget import require
 from fe_update.cli import about
+from fe_update.cli.progress import TerminalProgress
 from fe_update.daf.budget import study_estimate
 from fe_update.daf.studies import n_cells, run_study
 from fe_update.daf.study_file import load_study
@@ -18,7 +18,6 @@ from fe_update.errors import InputError
 from fe_update.finite import require_finite
 from fe_update.outputs import RunOutputs
 from fe_update.report.daf import write_report
-
 
 #: table columns that hold results (parameter columns may be empty for some rows)
 RESULT_COLUMNS = ("f1_hz", "static_peak", "dynamic_peak_mean", "daf_mean", "daf_std",

@@ -19,7 +19,6 @@ from fe_update.finite import require_finite
 from fe_update.identify.workbook_runs import identify_options, identify_workbook_run, select_run
 from fe_update.report.identify import write_report
 
-
 #: why an identification's estimate stops being finite, and what to change
 IDENTIFY_DIVERGED = ("the filter's passages or weights overflowed; check the record, the "
                      "run's speed and lane and the vehicles row")
@@ -56,8 +55,8 @@ def _options(args):
 
 
 def run(args: argparse.Namespace) -> int:
-    from fe_update.cli import about
     from fe_update.budget import require
+    from fe_update.cli import about
     from fe_update.cli.checks import check_runs_on_deck, check_sensors_on_deck, identify_estimate
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs

@@ -85,10 +85,10 @@ def _print_table(result, pairing) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from fe_update.oma.identify import identify_modes, lowest_modes
     from fe_update.cli import about
     from fe_update.cli.checks import check_ambient_signal, check_sensors_on_deck
     from fe_update.model import load_model
+    from fe_update.oma.identify import identify_modes, lowest_modes
     from fe_update.oma.pairing import pair_modes
     from fe_update.outputs import RunOutputs
     from fe_update.report.oma import write_plots

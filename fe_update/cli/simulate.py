@@ -19,7 +19,6 @@ from fe_update.finite import require_finite
 from fe_update.outputs import RunOutputs
 from fe_update.scenario import prepare
 
-
 #: why a passage's response stops being finite, and what to change
 DIVERGED = ("the time integration overflowed; check the bridge and vehicle values for a "
             "near-zero mass or an extreme stiffness, and solver.dt_s")

@@ -15,6 +15,7 @@ from pydantic import model_validator
 from fe_update.budget import require
 from fe_update.conventions import kmh_to_m_s
 from fe_update.errors import InputError
+from fe_update.scenario.budget import passage_estimate, passage_steps
 from fe_update.scenario.build import (
     bridge_model,
     bridge_spans,
@@ -24,7 +25,6 @@ from fe_update.scenario.build import (
     resolve_path,
     time_step,
 )
-from fe_update.scenario.budget import passage_estimate, passage_steps
 from fe_update.scenario.specs import BridgeSpec, OutputSpec, RoadSpec, SolverSpec, VehicleSpec
 from fe_update.validation import StrictModel, load_toml, validate
 from fe_update.vbi.solver import VBIStepper

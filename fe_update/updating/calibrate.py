@@ -34,8 +34,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 from scipy.stats import qmc
 
-from fe_update.finite import require_finite
 from fe_update.errors import InputError
+from fe_update.finite import require_finite
 from fe_update.oma.pairing import ModePairing
 from fe_update.updating.design import Alpha, Design, Face, build_design, to_coded, to_natural
 from fe_update.updating.ga import GAOptions, GeneticOptimizer
