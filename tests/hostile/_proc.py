@@ -172,3 +172,12 @@ def run(args: list[str], cwd: Path = ROOT, timeout: float = 600.0) -> Outcome:
     proc = subprocess.run([PYTHON, *args], cwd=cwd, env=_env(), capture_output=True, check=False,
                           text=True, timeout=timeout)
     return Outcome(proc.returncode, proc.stdout, proc.stderr)
+
+
+def one_error_line(capsys) -> str:
+    """The single stderr line of an in-process command that failed (asserts there is one,
+    that it is an ``error:`` line and holds no traceback)."""
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(err) == 1, err
+    assert "Traceback" not in err[0] and err[0].startswith("error: ")
+    return err[0]

@@ -143,16 +143,21 @@ def _run(capsys, argv) -> tuple[int, str]:
 MODEL = tomllib.loads((ROOT / "models" / "example_bridge.toml").read_text())
 
 
-def _model_case(doc: dict, tmp: Path, capsys) -> None:
+def _single_file_case(doc: dict, tmp: Path, capsys, name: str, argv) -> None:
+    """Write ``doc`` as ``in/<name>`` of a fresh folder and run ``argv(path, out)``."""
     work = tmp / "case"
     shutil.rmtree(work, ignore_errors=True)
     (work / "in").mkdir(parents=True)
-    path = work / "in" / "model.toml"
+    path = work / "in" / name
     assume(_write(doc, path))
-    out = work / "modes.json"
-    code, err = _run(capsys, ["modal", str(path), "--modes", "3", "--json", str(out),
-                              *LIMITS])
+    out = work / "out"
+    code, err = _run(capsys, argv(path, out))
     _check(code, err, [path], out, [work])
+
+
+def _model_case(doc: dict, tmp: Path, capsys) -> None:
+    _single_file_case(doc, tmp, capsys, "model.toml", lambda path, out: [
+        "modal", str(path), "--modes", "3", "--json", str(out), *LIMITS])
 
 
 @SETTINGS
@@ -206,15 +211,8 @@ STUDY = tomllib.loads((ROOT / "studies" / "response_statistics_model1.toml").rea
 
 
 def _study_case(doc: dict, tmp: Path, capsys) -> None:
-    work = tmp / "case"
-    shutil.rmtree(work, ignore_errors=True)
-    (work / "in").mkdir(parents=True)
-    path = work / "in" / "study.toml"
-    assume(_write(doc, path))
-    out = work / "out"
-    code, err = _run(capsys, ["daf", str(path), "--out", str(out), "--samples", "2",
-                              "--quiet", *LIMITS])
-    _check(code, err, [path], out, [work])
+    _single_file_case(doc, tmp, capsys, "study.toml", lambda path, out: [
+        "daf", str(path), "--out", str(out), "--samples", "2", "--quiet", *LIMITS])
 
 
 @SETTINGS

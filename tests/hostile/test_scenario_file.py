@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from fe_update.cli import main
+from tests.hostile._proc import one_error_line
 
 ROOT = Path(__file__).resolve().parents[2]
 YANG_YAU = ROOT / "scenarios" / "yang_yau_sprung_mass.toml"
@@ -24,12 +25,6 @@ def _copy_inputs(tmp_path: Path) -> Path:
         shutil.copytree(ROOT / name, work / name)
     return work
 
-
-def _one_line(capsys) -> str:
-    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
-    assert len(err) == 1, err
-    assert "Traceback" not in err[0] and err[0].startswith("error: ")
-    return err[0]
 
 
 #: (id, scenario, old text, new text, extra args, words of the one line)
@@ -73,7 +68,7 @@ def test_hostile_scenario_is_one_line(case, tmp_path, capsys):
     path.write_text(text.replace(old, new, 1))
     out = tmp_path / "out"
     assert main(["simulate", str(path), "--out", str(out), *extra]) == 2
-    line = _one_line(capsys)
+    line = one_error_line(capsys)
     assert str(path) in line or "--samples" in line, line
     for word in words:
         assert word in line, line
@@ -96,7 +91,7 @@ def test_fe_bridge_scenario_checks_name_the_key(old, new, words, tmp_path, capsy
     assert old in text
     path.write_text(text.replace(old, new, 1))
     assert main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 2
-    line = _one_line(capsys)
+    line = one_error_line(capsys)
     assert line.startswith(f"error: {path}: "), line
     for word in words:
         assert word in line, line
@@ -112,7 +107,7 @@ def test_scenario_files_that_are_not_scenarios(raw, words, tmp_path, capsys):
     path = tmp_path / "s.toml"
     path.write_bytes(raw)
     assert main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 2
-    line = _one_line(capsys)
+    line = one_error_line(capsys)
     assert str(path) in line and all(w in line for w in words), line
 
 
@@ -121,13 +116,13 @@ def test_a_vehicle_file_whose_vehicle_is_a_number(tmp_path, capsys):
     (work / "vehicles" / "heavy_two_axle_truck.toml").write_text("vehicle = 5\n")
     path = work / "scenarios" / "model1_example_bridge.toml"
     assert main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 2
-    line = _one_line(capsys)
+    line = one_error_line(capsys)
     assert "heavy_two_axle_truck.toml" in line and "vehicle" in line
 
 
 def test_a_study_path_that_is_a_folder(tmp_path, capsys):
     assert main(["daf", str(tmp_path), "--out", str(tmp_path / "out")]) == 2
-    assert str(tmp_path) in _one_line(capsys)
+    assert str(tmp_path) in one_error_line(capsys)
 
 
 #: (id, old text, new text, words)
@@ -157,7 +152,7 @@ def test_hostile_study_is_one_line(case, tmp_path, capsys):
     if case[0] == "steps_budget":
         args += ["--max-memory-gb", "1e6"]  # so that the step limit is the one reached
     assert main(args) == 2
-    line = _one_line(capsys)
+    line = one_error_line(capsys)
     assert str(path) in line, line
     for word in words:
         assert word in line, line

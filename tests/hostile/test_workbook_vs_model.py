@@ -20,6 +20,7 @@ from fe_update.workbook import (
     Vehicle,
     write_workbook,
 )
+from tests.hostile._proc import one_error_line
 
 ROOT = Path(__file__).resolve().parents[2]
 MODEL = ROOT / "models" / "example_bridge.toml"  # 24 m x 9 m deck
@@ -63,12 +64,6 @@ def _workbook(tmp_path, sensors=None, ambient=None, modes=False, lane=1.0) -> Pa
     return path
 
 
-def _one_line(capsys) -> str:
-    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
-    assert len(err) == 1, err
-    assert "Traceback" not in err[0] and err[0].startswith("error: ")
-    return err[0]
-
 
 @pytest.mark.parametrize("command", ["update", "oma", "modal", "identify"])
 def test_a_sensor_100_m_off_the_deck_names_workbook_sheet_and_sensor(command, tmp_path,
@@ -80,7 +75,7 @@ def test_a_sensor_100_m_off_the_deck_names_workbook_sheet_and_sensor(command, tm
             "modal": ["modal", str(MODEL), "--sensors", str(wb)],
             "identify": ["identify", str(wb), "--model", str(MODEL), "--out", str(out)]}
     assert main(argv[command]) == 2
-    line = _one_line(capsys)
+    line = one_error_line(capsys)
     assert f"{wb}: sheet 'sensors', sensor 'S2'" in line, line
     assert "(124, 0)" in line and "off the deck" in line and "0 <= x <= 24 m" in line
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
@@ -89,7 +84,7 @@ def test_a_sensor_100_m_off_the_deck_names_workbook_sheet_and_sensor(command, tm
 def test_a_lane_off_the_deck_names_the_run(tmp_path, capsys):
     wb = _workbook(tmp_path, lane=100.0)
     assert main(["identify", str(wb), "--model", str(MODEL), "--out", str(tmp_path / "o")]) == 2
-    line = _one_line(capsys)
+    line = one_error_line(capsys)
     assert f"{wb}: sheet 'runs', run 'R1': lane_y_m = 100" in line and "off the deck" in line
 
 
@@ -104,14 +99,14 @@ def test_an_ambient_record_oma_cannot_analyse(name, edit, words, tmp_path, capsy
     """Reference: pyOMA2 fails on these with LinAlgError or returns nothing."""
     wb = _workbook(tmp_path, ambient=_ambient(edit))
     assert main(["oma", str(wb), "--json", str(tmp_path / "m.json")]) == 2
-    line = _one_line(capsys)
+    line = one_error_line(capsys)
     assert line.startswith(f"error: {wb}: sheet 'ambient': ")
     assert all(w in line for w in words), line
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
     # the updating's OMA route refuses it the same way, before the FE runs
     assert main(["update", str(wb), "--model", str(MODEL), "--oma",
                  "--out", str(tmp_path / "out")]) == 2
-    assert f"{wb}: sheet 'ambient'" in _one_line(capsys)
+    assert f"{wb}: sheet 'ambient'" in one_error_line(capsys)
 
 
 def test_the_good_record_is_analysed(tmp_path, capsys):
@@ -127,5 +122,5 @@ def test_the_good_record_is_analysed(tmp_path, capsys):
 def test_an_ssi_that_cannot_fit_is_refused_with_its_estimate(tmp_path, capsys):
     wb = _workbook(tmp_path)
     assert main(["oma", str(wb), "--max-memory-gb", "0.001"]) == 2
-    line = _one_line(capsys)
+    line = one_error_line(capsys)
     assert "SSI-cov of" in line and "needs about" in line and "--max-memory-gb" in line
