@@ -25,7 +25,7 @@ from pathlib import Path
 
 import pytest
 import tomli_w
-from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import HealthCheck, assume, currently_in_test_context, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.errors import InvalidArgument
 
@@ -106,13 +106,13 @@ def mutated(draw, base: dict):
     return doc
 
 
-def _write(doc: dict, path: Path) -> bool:
-    """Write ``doc`` as TOML; False when TOML cannot hold it (e.g. a NUL in a key)."""
+def _write(doc: dict, path: Path) -> None:
+    """Write ``doc`` as TOML; an example TOML cannot hold (e.g. a NUL in a key) is not one."""
     try:
         path.write_text(tomli_w.dumps(doc), encoding="utf-8")
     except (TypeError, ValueError):
-        return False
-    return True
+        assert currently_in_test_context(), "a corpus case must be writable TOML"
+        assume(False)
 
 
 def _check(code: int, err: str, inputs: list[Path], out: Path, leftovers: list[Path]) -> None:
@@ -149,7 +149,7 @@ def _single_file_case(doc: dict, tmp: Path, capsys, name: str, argv) -> None:
     shutil.rmtree(work, ignore_errors=True)
     (work / "in").mkdir(parents=True)
     path = work / "in" / name
-    assume(_write(doc, path))
+    _write(doc, path)
     out = work / "out"
     code, err = _run(capsys, argv(path, out))
     _check(code, err, [path], out, [work])
@@ -179,9 +179,9 @@ def _scenario_case(doc: dict, tmp: Path, capsys, vehicle: dict | None = None) ->
     inputs = [path]
     if vehicle is not None:
         vpath = work / "in" / "truck.toml"
-        assume(_write(vehicle, vpath))
+        _write(vehicle, vpath)
         inputs.append(vpath)
-    assume(_write(doc, path))
+    _write(doc, path)
     out = work / "out"
     code, err = _run(capsys, ["simulate", str(path), "--out", str(out), *LIMITS])
     _check(code, err, inputs, out, [work])
