@@ -96,8 +96,8 @@ def mutated(draw, base: dict):
             # a plausible other value of the same type: the success path is exercised too
             factor = draw(st.floats(0.5, 2.0))
             parent[path[-1]] = type(value)(value * factor) if value else value
-        elif kind in ("replace", "scale"):
-            parent[path[-1]] = draw(HOSTILE_VALUES)
+        elif kind in ("replace", "scale"):  # a copy: sampled lists and tables are shared
+            parent[path[-1]] = copy.deepcopy(draw(HOSTILE_VALUES))
         elif kind == "delete":
             del parent[path[-1]]
         else:
