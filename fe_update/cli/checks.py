@@ -100,4 +100,5 @@ def identify_estimate(workbook, run, options, length_m: float, n_modes: int):
     steps = n_obs * n_particles * (substeps * len(options.anneal) + options.refine_substeps)
     return Estimate(what=(f"{workbook.path}: identifying run {run.run_id!r} ({n_particles:,} "
                           f"particles x {n_obs:,.0f} samples x {substeps} substeps)"),
-                    memory_bytes=memory, steps=steps, hint="use fewer --particles or --substeps")
+                    memory_bytes=memory, steps=steps,
+                    hint="use fewer --particles (or --substeps of fe-update identify)")

@@ -46,12 +46,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_runs(workbook, model, args) -> None:
+    """Before the updating starts: every run to identify has its wheels on the deck and fits
+    the work budget (the identification comes after minutes of updating)."""
+    from fe_update.budget import require
+    from fe_update.cli.checks import check_runs_on_deck, identify_estimate
+    from fe_update.identify.workbook_runs import identify_options
+
+    if args.skip_identify or not workbook.runs:
+        return
+    check_runs_on_deck(workbook, model, args.model)
+    options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles)
+    for run in workbook.runs:
+        require(identify_estimate(workbook, run, options, model.geometry.total_length_m,
+                                  IDENTIFY_MODES))
+
+
 def identify_runs(workbook, model, args) -> list:
     """Identify the truck of every run of ``workbook`` over the calibrated ``model``
     (:func:`fe_update.identify.workbook_runs.identify_all_runs`)."""
-    from fe_update.budget import require
     from fe_update.cli import about
-    from fe_update.cli.checks import identify_estimate
     from fe_update.cli.progress import TerminalProgress
     from fe_update.identify.workbook_runs import identify_all_runs, identify_options
     from fe_update.vbi.bridge import fe_bridge
@@ -59,9 +73,6 @@ def identify_runs(workbook, model, args) -> list:
     with about(args.model):
         bridge = fe_bridge(model, IDENTIFY_MODES)
     options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles)
-    for run in workbook.runs:
-        require(identify_estimate(workbook, run, options, model.geometry.total_length_m,
-                                  IDENTIFY_MODES))
     seed = 0 if args.seed is None else int(args.seed)
     progress = TerminalProgress(quiet=args.no_progress)
     runs = progress.sequence("runs", len(workbook.runs))
@@ -108,7 +119,7 @@ def run(args) -> int:
 
     if not 10 <= args.particles <= 200_000:
         raise InputError(f"--particles: {args.particles} is invalid; expected 10..200000")
-    res, workbook, out = calibrate_from_args(args)
+    res, workbook, out = calibrate_from_args(args, lambda wb, model: check_runs(wb, model, args))
     print(format_summary(res), flush=True)
     identifications = []
     if workbook.runs and not args.skip_identify:

@@ -103,16 +103,13 @@ def format_summary(res) -> str:
     return "\n".join(lines)
 
 
-def calibrate_from_args(args):
+def calibrate_from_args(args, before_work=None):
     """Read the model and the workbook named by ``args`` and calibrate: the shared first half
-    of ``fe-update update`` and ``update_model.py``. Returns (CalibrationResult, workbook,
-    output folder)."""
+    of ``fe-update update`` and ``update_model.py``. ``before_work(workbook, model)`` runs the
+    caller's own checks after the inputs are read and before any FE work. Returns
+    (CalibrationResult, workbook, output folder)."""
     from fe_update.cli import about
-    from fe_update.cli.checks import (
-        check_ambient_signal,
-        check_runs_on_deck,
-        check_sensors_on_deck,
-    )
+    from fe_update.cli.checks import check_ambient_signal, check_sensors_on_deck
     from fe_update.model import load_model
     from fe_update.model.schema import check_update_start
     from fe_update.outputs import RunOutputs
@@ -132,8 +129,8 @@ def calibrate_from_args(args):
     check_sensors_on_deck(workbook.path, workbook.sensors, model, args.model)
     if args.oma or workbook.modes is None:
         check_ambient_signal(workbook)
-    if not getattr(args, "skip_identify", True):  # update_model.py identifies every run
-        check_runs_on_deck(workbook, model, args.model)
+    if before_work is not None:
+        before_work(workbook, model)
     with about(model=args.model, ambient=args.workbook):
         res = update_bridge_model(model, workbook, workbook_name=str(args.workbook),
                                   source_model=str(args.model), n_modes=args.modes,

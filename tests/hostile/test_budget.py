@@ -124,3 +124,21 @@ def test_format():
     assert budget.format_bytes(1.5 * 2**40) == "1.5 TiB"
     assert budget.format_bytes(3 * 2**20) == "3.0 MiB"
     assert budget.array_bytes(1e6, 1e6) == 8e12
+
+
+def test_update_model_refuses_an_identification_too_large_before_the_updating(tmp_path, capsys,
+                                                                            monkeypatch):
+    """The identification comes after minutes of updating: its budget is checked first."""
+    import time
+
+    from fe_update.cli.main_job import main as main_job
+
+    monkeypatch.chdir(ROOT)
+    t0 = time.process_time()
+    assert main_job(["--particles", "200000", "--out", str(tmp_path / "out"),
+                     "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "identifying run 'R1' (200,000 particles" in err[0]
+    assert "needs about" in err[0] and err[0].startswith("error: field_data/example_bridge.xlsx")
+    assert time.process_time() - t0 < 20  # no FE run was started (the updating takes ~25 s)
+    assert list(tmp_path.iterdir()) == []
