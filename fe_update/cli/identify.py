@@ -15,8 +15,13 @@ import json
 
 from fe_update.cli.progress import TerminalProgress
 from fe_update.errors import InputError
+from fe_update.finite import require_finite
 from fe_update.identify.workbook_runs import identify_options, identify_workbook_run, select_run
 from fe_update.report.identify import write_report
+
+#: why an identification's estimate stops being finite, and what to change
+IDENTIFY_DIVERGED = ("the filter's passages or weights overflowed; check the record, the "
+                     "run's speed and lane and the vehicles row")
 
 
 def register(subparsers) -> None:
@@ -50,6 +55,9 @@ def _options(args):
 
 
 def run(args: argparse.Namespace) -> int:
+    from fe_update.budget import require
+    from fe_update.cli import about
+    from fe_update.cli.checks import check_runs_on_deck, check_sensors_on_deck, identify_estimate
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs
     from fe_update.vbi.bridge import fe_bridge
@@ -63,15 +71,21 @@ def run(args: argparse.Namespace) -> int:
     outputs.folder(args.out)
     outputs.file(args.json, "--json")
     wb = read_workbook(args.workbook)
-    select_run(wb, args.run)  # a bad --run fails before the FE work
+    run = select_run(wb, args.run)  # a bad --run fails before the FE work
     model = load_model(args.model)
+    check_sensors_on_deck(wb.path, wb.sensors, model, args.model)
+    check_runs_on_deck(wb, model, args.model, [run])
+    require(identify_estimate(wb, run, options, model.geometry.total_length_m, args.modes))
     progress = TerminalProgress(quiet=args.quiet)  # after the inputs are known to be good
     progress.stage(f"FE modes of the bridge ({args.modes})")
-    bridge = fe_bridge(model, args.modes)
+    with about(args.model):
+        bridge = fe_bridge(model, args.modes)
     progress.stage(f"identifying the truck ({options.n_particles} particles, "
                    f"Model-{options.vehicle_model})")
     res = identify_workbook_run(wb, bridge, args.run, options, seed=args.seed,
                                 profile_interpolation=args.profile_interpolation)
+    require_finite(f"{args.workbook}: run {res.run_id}", IDENTIFY_DIVERGED, mean=res.mean,
+                   std=res.std, ci95=res.ci95)
     progress.stage("writing the report")
     with outputs.staged() as tmp:  # --out and --json together, all or nothing
         write_report(res, tmp["--out"])

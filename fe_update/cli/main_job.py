@@ -20,6 +20,7 @@ import json
 from pathlib import Path
 
 from fe_update.errors import InputError
+from fe_update.finite import require_finite
 
 #: FE modes used by the VBI forward model of the identification stage
 IDENTIFY_MODES = 20
@@ -45,14 +46,32 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_runs(workbook, model, args) -> None:
+    """Before the updating starts: every run to identify has its wheels on the deck and fits
+    the work budget (the identification comes after minutes of updating)."""
+    from fe_update.budget import require
+    from fe_update.cli.checks import check_runs_on_deck, identify_estimate
+    from fe_update.identify.workbook_runs import identify_options
+
+    if args.skip_identify or not workbook.runs:
+        return
+    check_runs_on_deck(workbook, model, args.model)
+    options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles)
+    for run in workbook.runs:
+        require(identify_estimate(workbook, run, options, model.geometry.total_length_m,
+                                  IDENTIFY_MODES))
+
+
 def identify_runs(workbook, model, args) -> list:
     """Identify the truck of every run of ``workbook`` over the calibrated ``model``
     (:func:`fe_update.identify.workbook_runs.identify_all_runs`)."""
+    from fe_update.cli import about
     from fe_update.cli.progress import TerminalProgress
     from fe_update.identify.workbook_runs import identify_all_runs, identify_options
     from fe_update.vbi.bridge import fe_bridge
 
-    bridge = fe_bridge(model, IDENTIFY_MODES)
+    with about(args.model):
+        bridge = fe_bridge(model, IDENTIFY_MODES)
     options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles)
     seed = 0 if args.seed is None else int(args.seed)
     progress = TerminalProgress(quiet=args.no_progress)
@@ -100,11 +119,16 @@ def run(args) -> int:
 
     if not 10 <= args.particles <= 200_000:
         raise InputError(f"--particles: {args.particles} is invalid; expected 10..200000")
-    res, workbook, out = calibrate_from_args(args)
+    res, workbook, out = calibrate_from_args(args, lambda wb, model: check_runs(wb, model, args))
     print(format_summary(res, getattr(args, "command_line", None)), flush=True)
     identifications = []
     if workbook.runs and not args.skip_identify:
+        from fe_update.cli.identify import IDENTIFY_DIVERGED
+
         identifications = identify_runs(workbook, res.updated_model, args)
+        for r in identifications:
+            require_finite(f"{args.workbook}: run {r.run_id}", IDENTIFY_DIVERGED, mean=r.mean,
+                           std=r.std, ci95=r.ci95)
         print(format_identification(identifications))
     write_all(res, identifications, out, input_paths(args))
     written = f"{res.initial_model.name}.updated.toml, report.xlsx, report.html, figures/"

@@ -17,6 +17,7 @@ import json
 import numpy as np
 
 from fe_update.errors import InputError
+from fe_update.finite import require_finite
 
 #: FE modes computed per identified mode asked for (lateral / longitudinal ones are invisible)
 FE_MODES_PER_MODE = 2
@@ -99,6 +100,9 @@ def _print_guide(result, guide) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from fe_update.cli import about
+    from fe_update.cli.checks import check_ambient_signal, check_sensors_on_deck
+    from fe_update.model import load_model
     from fe_update.oma.identify import identify_modes, lowest_modes
     from fe_update.oma.pairing import pair_modes
     from fe_update.outputs import RunOutputs
@@ -115,10 +119,13 @@ def run(args: argparse.Namespace) -> int:
     if wb.ambient is None:
         raise InputError(f"{args.workbook}: sheet 'ambient' is missing; 'oma' needs an ambient "
                          "record")
+    check_ambient_signal(wb)
     fe = fe_shapes = None
     if args.model:
+        check_sensors_on_deck(wb.path, wb.sensors, load_model(args.model), args.model)
         n_fe = max(MIN_FE_MODES, FE_MODES_PER_MODE * (args.modes or 0))
-        fe, fe_shapes = _fe_modes(args.model, wb.sensors, n_fe)
+        with about(args.model):
+            fe, fe_shapes = _fe_modes(args.model, wb.sensors, n_fe)
     guide = None
     if fe is not None:
         from fe_update.oma.guided import fe_guide
@@ -126,11 +133,16 @@ def run(args: argparse.Namespace) -> int:
         # a logger's anti-alias filter leaves nothing above ~0.4 fs to identify
         guide = fe_guide(fe.bridge.model, wb.sensor_xy, n_modes=fe.n_modes,
                          max_hz=ANTIALIAS_FRACTION * wb.test_info.sampling_rate_hz)
-    result = identify_modes(
-        wb.ambient, guide_frequencies_hz=None if guide is None else guide.frequencies_hz,
-        guide_shapes=None if guide is None else guide.shapes)
+    with about(ambient=args.workbook):
+        result = identify_modes(
+            wb.ambient, guide_frequencies_hz=None if guide is None else guide.frequencies_hz,
+            guide_shapes=None if guide is None else guide.shapes)
     if args.modes is not None:
         result = lowest_modes(result, args.modes)
+    require_finite(f"{args.workbook}: sheet 'ambient'", "the identification overflowed; check "
+                   "the record for constant or clipped channels", frequencies_hz=
+                   result.frequencies_hz, damping_ratios=result.damping_ratios,
+                   shapes=result.shapes)
     pairing = None
     if fe is not None:
         pairing = pair_modes(result.shapes, fe_shapes, measured_freqs=result.frequencies_hz,

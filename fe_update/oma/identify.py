@@ -20,7 +20,9 @@ import numpy as np
 from pyoma2.algorithms import FDD, SSI
 from pyoma2.setup.single import SingleSetup
 
+from fe_update.budget import require
 from fe_update.errors import InputError
+from fe_update.oma.checks import signal_problem, ssi_estimate
 from fe_update.oma.guided import GuideSettings, recover_guided_modes
 from fe_update.oma.selection import (
     Poles,
@@ -141,6 +143,9 @@ def _check_record(record) -> tuple[np.ndarray, float, tuple[str, ...]]:
         raise InputError(f"ambient record: sampling_rate_hz {fs} must be > 0")
     if len(ids) < 1:
         raise InputError("ambient record: no sensor channels; expected at least one")
+    problem = signal_problem(data, ids)
+    if problem is not None:
+        raise InputError(f"{getattr(record, 'sheet', 'ambient')} record: {problem}")
     return data, fs, ids
 
 
@@ -259,6 +264,7 @@ def _decimated_setup(data, fs, f_lo, f_hi, max_order, block_rows):
             f"ambient record: {setup.Ndat} samples at {fs_used:g} Hz are too few for "
             f"{br} block rows; expected at least {10 * br} (a longer record)"
         )
+    require(ssi_estimate("ambient record", setup.Ndat, n_ch, br))
     return setup, br, min(int(max_order), br * n_ch)
 
 
