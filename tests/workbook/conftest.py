@@ -18,6 +18,12 @@ AMPLITUDES = np.array([0.01, 0.02, 0.03])  # m/s2
 FREQS = np.array([2.0, 3.0, 5.0])  # Hz
 N_AMBIENT = 200
 N_RUN = 300
+#: the columns of sheets 'runs' and 'vehicles' as shared/spec/field-workbook.md lists them
+#: (written from the spec, not taken from fe_update.workbook.schema, so a test catches a drift)
+SPEC_RUN_COLUMNS = ("run_id", "vehicle_id", "speed_kmh", "lane_y_m", "direction",
+                    "record_sheet", "entry_time_s")
+SPEC_VEHICLE_COLUMNS = ("vehicle_id", "axle_count", "axle_spacing_m", "track_width_m",
+                        "front_axle_load_kN", "rear_axle_load_kN")
 
 
 def ambient_truth(n: int = N_AMBIENT) -> tuple[np.ndarray, np.ndarray]:
@@ -54,27 +60,12 @@ def good_sheets() -> dict[str, list[list]]:
             [2, 7.9, None, 1.0, 0.0, -1.0],
         ],
         "runs": [
-            [
-                "run_id",
-                "vehicle_id",
-                "speed_kmh",
-                "lane_y_m",
-                "direction",
-                "record_sheet",
-                "entry_time_s",
-            ],
+            list(SPEC_RUN_COLUMNS),
             ["R1", "T1", 36.0, -1.2, 1, "run_1", 0.5],
             ["R2", "T1", 54.0, 1.2, -1, "run_1", 1.0],
         ],
         "vehicles": [
-            [
-                "vehicle_id",
-                "axle_count",
-                "axle_spacing_m",
-                "track_width_m",
-                "front_axle_load_kN",
-                "rear_axle_load_kN",
-            ],
+            list(SPEC_VEHICLE_COLUMNS),
             ["T1", 2, 4.2, 1.9, 60.0, 120.0],
         ],
         "profile": [

@@ -19,7 +19,7 @@ from fe_update.workbook import (
     write_workbook,
 )
 from fe_update.workbook import schema as S
-from tests.workbook.conftest import ambient_truth
+from tests.workbook.conftest import SPEC_RUN_COLUMNS, SPEC_VEHICLE_COLUMNS, ambient_truth
 
 RTOL = 1e-15  # openpyxl writes floats as "%.16g"
 
@@ -115,23 +115,8 @@ def test_template_layout(tmp_path):
     assert header("sensors") == ("sensor_id", "x_m", "y_m", "direction")
     assert header("ambient") == ("time_s",)
     assert header("modes") == ("mode", "frequency_hz", "damping_pct")
-    assert header("runs") == (
-        "run_id",
-        "vehicle_id",
-        "speed_kmh",
-        "lane_y_m",
-        "direction",
-        "record_sheet",
-        "entry_time_s",
-    )
-    assert header("vehicles") == (
-        "vehicle_id",
-        "axle_count",
-        "axle_spacing_m",
-        "track_width_m",
-        "front_axle_load_kN",
-        "rear_axle_load_kN",
-    )
+    assert header("runs") == SPEC_RUN_COLUMNS
+    assert header("vehicles") == SPEC_VEHICLE_COLUMNS
     assert header("profile") == ("chainage_m", "elevation_mm", "left_mm", "right_mm")
     keys = [r[0] for r in book["test_info"].iter_rows(min_row=2, values_only=True)]
     assert keys == ["bridge", "date", "sampling_rate_hz", "acceleration_unit"]
