@@ -13,6 +13,7 @@ from fe_update.daf.studies import run_study
 from fe_update.daf.study_file import load_study
 from fe_update.errors import InputError
 from fe_update.outputs import RunOutputs
+from fe_update.parallel import scheduler_address
 from fe_update.report.daf import write_report
 
 
@@ -26,6 +27,9 @@ def register(subparsers) -> None:
                    help="roughness samples per cell (overrides [study])")
     p.add_argument("--jobs", type=int, default=None,
                    help="worker processes for the grid cells (overrides [study].jobs)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler (tcp://host:8786) to run the cells on; default "
+                   "$FE_UPDATE_SCHEDULER, else this machine")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -41,7 +45,8 @@ def run(args) -> int:
     outputs.folder(args.out)  # checked and locked before any work
     study = load_study(args.study, seed=args.seed, samples=args.samples, jobs=args.jobs)
     progress = TerminalProgress(quiet=args.quiet)
-    result = run_study(study, progress=progress)
+    result = run_study(study, progress=progress, base_dir=Path(args.study).parent,
+                       scheduler=scheduler_address(args.scheduler))
     progress.close()
     with outputs.staged() as tmp:
         write_report(result, tmp["--out"])

@@ -50,12 +50,16 @@ def identify_runs(workbook, model, args) -> list:
     (:func:`fe_update.identify.workbook_runs.identify_all_runs`)."""
     from fe_update.cli.progress import TerminalProgress
     from fe_update.identify.workbook_runs import identify_all_runs, identify_options
+    from fe_update.parallel import scheduler_address
     from fe_update.vbi.bridge import fe_bridge
 
     bridge = fe_bridge(model, IDENTIFY_MODES)
     options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles)
     seed = 0 if args.seed is None else int(args.seed)
     progress = TerminalProgress(quiet=args.no_progress)
+    scheduler = scheduler_address(args.scheduler)
+    if scheduler:  # the runs' futures advance one bar
+        return identify_all_runs(workbook, bridge, options, seed, progress, scheduler=scheduler)
     runs = progress.sequence("runs", len(workbook.runs))
     results = identify_all_runs(workbook, bridge, options, seed, runs)
     runs.close()

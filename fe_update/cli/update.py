@@ -37,6 +37,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "exists")
     p.add_argument("--jobs", type=int, default=-1,
                    help="parallel FE runs (joblib n_jobs; -1: all cores, default)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler (tcp://host:8786) for the FE design runs and the "
+                   "runs' identifications; default $FE_UPDATE_SCHEDULER, else this machine")
     p.add_argument("--rounds", type=int, help="maximum sequential RSM rounds (default 5)")
     p.add_argument("--quiet", "--no-progress", dest="no_progress", action="store_true",
                    help="no progress display (stage names, bars and ETA on stderr)")
@@ -153,6 +156,7 @@ def calibrate_from_args(args):
     output folder)."""
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs
+    from fe_update.parallel import scheduler_address
     from fe_update.updating.calibrate import update_bridge_model
     from fe_update.workbook import read_workbook
 
@@ -168,7 +172,8 @@ def calibrate_from_args(args):
     res = update_bridge_model(model, workbook, workbook_name=str(args.workbook),
                               source_model=str(args.model), n_modes=args.modes,
                               use_oma=args.oma, options=options, n_jobs=args.jobs,
-                              progress=TerminalProgress(quiet=args.no_progress))
+                              progress=TerminalProgress(quiet=args.no_progress),
+                              scheduler=scheduler_address(args.scheduler))
     return res, workbook, out
 
 

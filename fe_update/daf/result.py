@@ -65,7 +65,8 @@ class StudyResult:
     ``table``: one row per grid cell (parameters, DAF mean/std/p95, code values);
     ``acceptance``: rows comparing the seed's reported trends with ours (may be empty);
     ``definition``: the DAF definition used; ``parameters``: the study settings shown in the
-    report; ``panels``: figures; ``notes``: free text lines (choices, caveats).
+    report; ``panels``: figures; ``notes``: free text lines (choices, caveats); ``trends``:
+    changes of the mean DAF along the grid lines with their standard errors (may be empty).
     """
 
     study_type: str
@@ -77,3 +78,4 @@ class StudyResult:
     acceptance: pd.DataFrame
     notes: tuple[str, ...]
     elapsed_s: float
+    trends: pd.DataFrame = field(default_factory=pd.DataFrame)

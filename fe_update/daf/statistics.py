@@ -110,9 +110,14 @@ class DAFStatistics:
     p95: float
     n_samples: int
 
+    @property
+    def se(self) -> float:
+        """Standard error of the mean, std / sqrt(n_samples)."""
+        return self.std / float(np.sqrt(self.n_samples))
+
     def as_row(self) -> dict[str, float]:
-        return {"daf_mean": self.mean, "daf_std": self.std, "daf_p95": self.p95,
-                "n_samples": self.n_samples}
+        return {"daf_mean": self.mean, "daf_std": self.std, "daf_se": self.se,
+                "daf_p95": self.p95, "n_samples": self.n_samples}
 
 
 def daf_statistics(samples) -> DAFStatistics:
@@ -123,3 +128,77 @@ def daf_statistics(samples) -> DAFStatistics:
     std = float((d - d[0]).std(ddof=1)) if d.size > 1 else 0.0  # shifted: see above
     return DAFStatistics(samples=d, mean=float(d.mean()), std=std,
                          p95=float(np.percentile(d, DAF_PERCENTILE)), n_samples=int(d.size))
+
+
+class StreamingEnsemble:
+    """Mean and standard deviation histories over samples that arrive in chunks.
+
+    Accumulates, per time step and channel, the sums of ``x - x_0`` and ``(x - x_0)^2``
+    shifted by the first sample ``x_0`` (the shifted-data algorithm: the same shift as
+    :func:`ensemble_statistics`, so identical samples give a zero std exactly); memory
+    ``(n_steps, n_channels)`` whatever the number of samples.
+    """
+
+    def __init__(self, time_s, labels, ddof: int = 1):
+        self.time_s = np.asarray(time_s, float)
+        self.labels = tuple(str(s) for s in labels)
+        self.ddof = ddof
+        self.n = 0
+        self.shift = self.s1 = self.s2 = None
+
+    def add(self, histories) -> None:
+        """Add a chunk ``(n_chunk, n_steps[, n_channels])``."""
+        x = _as_3d(histories, "StreamingEnsemble.add histories")
+        if self.shift is None:
+            self.shift = x[0].copy()
+            self.s1 = np.zeros_like(self.shift)
+            self.s2 = np.zeros_like(self.shift)
+        d = x - self.shift
+        self.s1 += d.sum(axis=0)
+        self.s2 += (d * d).sum(axis=0)
+        self.n += x.shape[0]
+
+    def result(self) -> EnsembleStatistics:
+        if self.n == 0:
+            raise ValueError("StreamingEnsemble: no samples were added")
+        used = self.ddof if self.n > 1 else 0
+        mean_d = self.s1 / self.n
+        var = np.maximum(self.s2 - self.n * mean_d**2, 0.0) / max(self.n - used, 1)
+        return EnsembleStatistics(time_s=self.time_s, mean=self.shift + mean_d,
+                                  std=np.sqrt(var), labels=self.labels, n_samples=self.n,
+                                  ddof=used)
+
+
+def interpolation_weights(x, at: float) -> np.ndarray:
+    """Weights w (n,) with ``w @ y = numpy.interp(at, x, y)`` for increasing x (n,)."""
+    x = np.asarray(x, float)
+    return np.array([np.interp(at, x, e) for e in np.eye(x.size)])
+
+
+def trend_with_error(samples, x, a: float, b: float, paired: bool):
+    """Relative change (%) of the mean DAF from x = a to x = b and its standard error (%).
+
+    ``samples (n_samples, n_cells)``: per-sample DAF of the cells at the increasing positions
+    x (n_cells,) of one grid line (linear interpolation between cells). With common random
+    numbers (``paired``) sample i of every cell is the same road, so the per-sample
+    interpolated values ``S_a, S_b`` are paired and the delta method gives
+    ``se(T) = sd(S_b - R S_a) / (sqrt(n) mean(S_a))``, R = mean(S_b)/mean(S_a); for independent
+    cells ``se(T)^2 = sum_j (w_b,j - R w_a,j)^2 var_j / n / mean(S_a)^2``. Returns
+    (trend %, se %) or None when a or b lies outside x.
+    """
+    d = np.asarray(samples, float)
+    x = np.asarray(x, float)
+    if a < x.min() or b > x.max():
+        return None
+    wa, wb = interpolation_weights(x, a), interpolation_weights(x, b)
+    sa, sb = d @ wa, d @ wb
+    ma, mb = sa.mean(), sb.mean()
+    R = mb / ma
+    n = d.shape[0]
+    if n < 2:
+        return 100.0 * (R - 1.0), float("nan")
+    if paired:
+        var = np.var(sb - R * sa, ddof=1) / n
+    else:
+        var = np.sum((wb - R * wa) ** 2 * np.var(d, axis=0, ddof=1)) / n
+    return 100.0 * (R - 1.0), 100.0 * float(np.sqrt(var)) / ma

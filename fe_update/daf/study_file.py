@@ -31,14 +31,15 @@ from fe_update.validation import Count, Number, StrictModel, load_toml, validate
 
 DOC = "docs/daf-study-format.md"
 
-STUDY_TYPES = ("response_statistics", "roughness_speed", "span_speed", "axle_spacing_settlement",
-               "mass_settlement", "model_comparison", "convergence")
+STUDY_TYPES = ("response_statistics", "roughness_speed", "span_speed", "lane_roughness",
+               "axle_spacing_settlement", "mass_settlement", "model_comparison", "convergence")
 
 #: grid keys each study type needs (the first two are the swept axes, x then y)
 REQUIRED_GRID = {
     "response_statistics": (),
     "roughness_speed": ("speeds_kmh", "classes"),
     "span_speed": ("speeds_kmh", "spans_m"),
+    "lane_roughness": ("lanes_m",),
     "axle_spacing_settlement": ("axle_spacings_m", "settlements_m"),
     "mass_settlement": ("mass_factors", "settlements_m"),
     "model_comparison": ("settlements_m",),
@@ -54,6 +55,7 @@ class StudySettings(StrictModel):
     title: str = Field(default="DAF study", max_length=200)
     samples: Annotated[Count, Field(ge=1, le=100_000)] = 20
     seed: Annotated[Count, Field(ge=0)] = 0
+    pairing: Literal["common", "independent"] = "common"
     response: Literal["deflection", "moment"] = "deflection"
     daf_over: Literal["station", "span"] = "station"
     station_m: Annotated[Number, Field(gt=0)] | None = None
@@ -84,6 +86,8 @@ class GridSpec(StrictModel):
     settlements_m: list[Settlement] | None = Field(default=None, max_length=1000)
     mass_factors: list[MassFactor] | None = Field(default=None, max_length=1000)
     bridge_modes: list[Modes] | None = Field(default=None, max_length=200)
+    lanes_m: list[Annotated[Number, Field(ge=-50, le=50)]] | None = Field(default=None,
+                                                                           max_length=200)
     vehicle_body_modes: list[BodyModes] | None = Field(default=None, max_length=6)
 
 
@@ -111,19 +115,31 @@ class StudyFile(StrictModel):
         if kind == "convergence" and self.grid.vehicle_body_modes and (
                 self.vehicle is None or self.vehicle.type != "model2"):
             raise ValueError("grid.vehicle_body_modes: needs vehicle.type = 'model2'")
-        _check_bridge(self.bridge)
+        _check_bridge(self.bridge, kind)
         _check_road(self.road)
         station = self.study.station_m
-        if station is not None and station >= self.bridge.span_m and kind != "span_speed":
+        if (station is not None and not self.bridge.is_fe and station >= self.bridge.span_m
+                and kind != "span_speed"):
             raise ValueError(f"study.station_m: {station} must lie inside the span "
                              f"(0, {self.bridge.span_m}) m")
+        if self.study.response == "moment" and self.bridge.is_fe and \
+                self.study.daf_over == "span":
+            raise ValueError("study.daf_over = 'span' is for analytical beams; on an FE bridge "
+                             "the DAF is per girder at study.station_m")
         return self
 
 
-def _check_bridge(bridge: StudyBridgeSpec) -> None:
-    if bridge.is_fe or bridge.spans_m is not None:
-        raise ValueError("bridge: DAF studies run on one simply supported analytical span "
-                         "(span_m, EI_Nm2, mass_kg_m); spans_m and model are not supported")
+def _check_bridge(bridge: StudyBridgeSpec, kind: str) -> None:
+    if bridge.spans_m is not None:
+        raise ValueError("bridge.spans_m: DAF studies run on one simply supported analytical "
+                         "span (span_m, EI_Nm2, mass_kg_m) or on an FE bridge (type = 'fe', "
+                         "model = 'PATH')")
+    if bridge.is_fe and kind == "span_speed":
+        raise ValueError("study.type = 'span_speed' sweeps analytical spans; an FE bridge has "
+                         "its own spans (use roughness_speed, lane_roughness, ...)")
+    if not bridge.is_fe and kind == "lane_roughness":
+        raise ValueError("study.type = 'lane_roughness' needs an FE bridge (type = 'fe', "
+                         "model = 'PATH'): lanes act on the real deck")
 
 
 def _check_road(road: RoadSpec) -> None:

@@ -143,9 +143,9 @@ def _strip_centroids(bridge: BridgeFE, weights: np.ndarray) -> np.ndarray:
 
 def modal_girder_moments(modes, x_m: float) -> tuple[np.ndarray, float]:
     """Sagging composite moment per unit modal coordinate (n_girders, n_modes), N m, of the
-    mass-normalised modes of :class:`~fe_update.fe.modal.BridgeModes` (z-up shapes; a
-    positive modal coordinate of a VBI bridge is the negated shape, so multiply by -1 there),
-    at the cut nearest x_m; returns (moments, x of the cut)."""
+    mass-normalised modes of :class:`~fe_update.fe.modal.BridgeModes` (u = sum_k shape_k q_k;
+    a VBI bridge from these modes has the same modal coordinates), at the cut nearest x_m;
+    returns (moments, x of the cut)."""
     G, x_cut = girder_moment_rows(modes.bridge, x_m)
     u_full = modes.bridge.T @ modes.shapes.T  # (n_full, n_modes)
     return np.asarray(G @ u_full), x_cut

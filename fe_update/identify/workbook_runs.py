@@ -105,18 +105,36 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
                             np.random.default_rng(seed), seed=seed)
 
 
+def _identify_run(shared, job):
+    """One run of a workbook (the unit of :func:`fe_update.parallel.map_units`)."""
+    wb, bridge, options = shared
+    run_id, seed = job
+    return identify_workbook_run(wb, bridge, run_id, options, seed=seed)
+
+
 def identify_all_runs(wb, bridge, options: IdentifyOptions, seed: int = 0,
-                      progress=None) -> list:
+                      progress=None, scheduler: str | None = None) -> list:
     """Identify the truck of every run of ``wb`` over the modal ``bridge``.
 
     Returns one :class:`~fe_update.identify.result.IdentificationResult` per run, each with
     its own seed (``seed`` + run index) so runs are reproducible one by one. ``progress``
-    (optional, :class:`fe_update.progress.Progress`) is told each run.
+    (optional, :class:`fe_update.progress.Progress`) is told each run; ``scheduler`` (a Dask
+    scheduler address) identifies the runs on that cluster, with the same numbers.
     """
-    results = []
-    for i, run in enumerate(wb.runs):
+    jobs = [(run.run_id, seed + i) for i, run in enumerate(wb.runs)]
+    if scheduler:
+        from fe_update.parallel import map_units
+
         if progress is not None:
-            progress.stage(f"identifying the truck of run {run.run_id} "
+            progress.stage(f"identifying the trucks of {len(jobs)} runs on {scheduler} "
+                           f"({options.n_particles} particles, Model-{options.vehicle_model})",
+                           total=len(jobs))
+        return map_units(_identify_run, jobs, shared=(wb, bridge, options),
+                         scheduler=scheduler, progress=progress)
+    results = []
+    for run_id, run_seed in jobs:
+        if progress is not None:
+            progress.stage(f"identifying the truck of run {run_id} "
                            f"({options.n_particles} particles, Model-{options.vehicle_model})")
-        results.append(identify_workbook_run(wb, bridge, run.run_id, options, seed=seed + i))
+        results.append(identify_workbook_run(wb, bridge, run_id, options, seed=run_seed))
     return results

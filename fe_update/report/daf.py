@@ -115,7 +115,11 @@ def _body(result: StudyResult, images: dict[str, bytes]) -> list:
     if result.notes:
         body.append(Section("Notes", [kit.bullet_list(result.notes)]))
     if not result.acceptance.empty:
-        body.append(Section("Seed trends vs this run", [_table(result.acceptance)]))
+        body.append(Section("Seed trends vs this run (trend ± standard error)",
+                            [_table(result.acceptance)]))
+    if not result.trends.empty:
+        body.append(Section("Trends along the grid (change of the mean DAF ± standard error)",
+                            [_table(result.trends)]))
     body += [Section("Figures", [kit.figure_html(n, png) for n, png in images.items()]),
              Section("Results", [_table(result.table)]),
              Section("Code values (formula and source)",
@@ -136,6 +140,8 @@ def _sheets(result: StudyResult) -> dict[str, pd.DataFrame]:
               "codes": _codes_table("formula")}
     if not result.acceptance.empty:
         sheets["acceptance"] = result.acceptance
+    if not result.trends.empty:
+        sheets["trends"] = result.trends
     if result.notes:
         sheets["notes"] = pd.DataFrame({"note": list(result.notes)})
     return sheets

@@ -579,8 +579,8 @@ def _advice(model, space, cal, meas, choice, n_jobs):
 def update_bridge_model(model: BridgeModel, workbook, *, workbook_name: str,
                         source_model: str, n_modes=None, use_oma: bool = False,
                         options: CalibrationOptions | None = None, n_jobs: int = 1,
-                        progress=None, timestamp: str | None = None
-                        ) -> CalibrationResult:
+                        progress=None, timestamp: str | None = None,
+                        scheduler: str | None = None) -> CalibrationResult:
     """Calibrate ``model`` against the modes of ``workbook`` (a FieldWorkbook).
 
     ``n_modes`` ("auto" or an integer; default ``[update].modes``) says which measured modes
@@ -588,7 +588,8 @@ def update_bridge_model(model: BridgeModel, workbook, *, workbook_name: str,
     modes beyond the highest partner to the MAC tracking, so that a mode order change inside
     the bounds stays within reach. Unidentifiable parameters get advice
     (:mod:`fe_update.updating.advice`). ``progress`` (:class:`fe_update.progress.Progress`,
-    optional) hears the FE design runs.
+    optional) hears the FE design runs; ``scheduler`` (a Dask scheduler address) sends the
+    design runs to that cluster.
     """
     from fe_update.updating.forward import FEForward
     from fe_update.updating.modes import choose_modes
@@ -608,7 +609,7 @@ def update_bridge_model(model: BridgeModel, workbook, *, workbook_name: str,
     if setting != "auto" and len(order) < int(setting):
         notes.append(f"{setting} modes requested but only {len(order)} measured; all are used")
     forward = FEForward(model, space.keys, meas.sensor_xy, choice.n_fe_needed, n_jobs=n_jobs,
-                        progress=progress)
+                        progress=progress, scheduler=scheduler)
     if model.update.mesh_correction:
         forward = MeshCorrectedForward(forward, choice.mesh_factors(choice.n_fe_needed))
         notes.append(mesh_correction_note(choice))

@@ -1,18 +1,19 @@
 """FE forward model for the updating: parameter vectors -> FE frequencies and sensor shapes.
 
-Design points are independent FE modal analyses, so they run in parallel processes
-(joblib, loky backend); a :class:`fe_update.progress.Progress` hears each completed run.
+Design points are independent FE modal analyses, so they run in parallel processes (joblib,
+loky backend) or on a Dask cluster (:func:`fe_update.parallel.map_units`); a
+:class:`fe_update.progress.Progress` hears each completed run.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from joblib import Parallel, delayed
 from pydantic import ValidationError
 
 from fe_update.errors import InputError, ModelError
 from fe_update.fe import modal_analysis
 from fe_update.model import BridgeModel, with_values
+from fe_update.parallel import map_units
 from fe_update.progress import NO_PROGRESS
 
 
@@ -42,6 +43,12 @@ def model_at(model: BridgeModel, keys: tuple[str, ...], values: np.ndarray) -> B
 _NOT_VERTICAL = ("longitudinal", "lateral")
 
 
+def _design_point(shared, values):
+    """One design point (the unit of :func:`fe_update.parallel.map_units`)."""
+    model, keys, sensor_xy, n_modes = shared
+    return _modal_point(model, keys, values, sensor_xy, n_modes)
+
+
 def _modal_point(model: BridgeModel, keys, values, sensor_xy, n_modes):
     """The lowest ``n_modes`` vertical (bending/torsion) modes at one parameter point."""
     bridge_model = model_at(model, keys, values)
@@ -63,33 +70,33 @@ class FEForward:
     ``n_modes`` vertical modes (vertical bending and torsion; lateral and longitudinal modes
     are skipped).
 
-    ``n_jobs`` as joblib (-1: all cores); ``progress`` (:class:`fe_update.progress.Progress`)
-    hears a stage "FE runs" per batch of two or more points and each completed run.
+    ``n_jobs`` as joblib (-1: all cores); ``scheduler`` a Dask scheduler address (the points
+    run on that cluster); ``progress`` (:class:`fe_update.progress.Progress`) hears a stage
+    "FE runs" per batch of two or more points and each completed run.
     """
 
     def __init__(self, model: BridgeModel, keys: tuple[str, ...], sensor_xy: np.ndarray,
-                 n_modes: int, n_jobs: int = 1, progress=NO_PROGRESS):
+                 n_modes: int, n_jobs: int = 1, progress=NO_PROGRESS,
+                 scheduler: str | None = None):
         self.model = model
         self.keys = tuple(keys)
         self.sensor_xy = np.asarray(sensor_xy, float)
         self.n_modes = n_modes
         self.n_jobs = n_jobs
+        self.scheduler = scheduler
         self.progress = progress or NO_PROGRESS
 
     def __call__(self, params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         params = np.atleast_2d(np.asarray(params, float))
         for row in params:  # refuse out-of-range points before starting any worker
             model_at(self.model, self.keys, row)
-        tasks = (delayed(_modal_point)(self.model, self.keys, row, self.sensor_xy, self.n_modes)
-                 for row in params)
-        n_jobs = 1 if len(params) == 1 else self.n_jobs
-        runner = Parallel(n_jobs=n_jobs, return_as="generator")
-        progress = self.progress if len(params) > 1 else NO_PROGRESS
+        single = len(params) == 1
+        progress = NO_PROGRESS if single else self.progress
         progress.stage("FE runs", total=len(params))
-        out = []
-        for result in runner(tasks):
-            out.append(result)
-            progress.advance()
+        out = map_units(_design_point, list(params),
+                        shared=(self.model, self.keys, self.sensor_xy, self.n_modes),
+                        jobs=1 if single else self.n_jobs,
+                        scheduler=None if single else self.scheduler, progress=progress)
         freqs = np.array([f for f, _ in out])
         shapes = np.array([s for _, s in out])
         return freqs, shapes

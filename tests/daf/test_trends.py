@@ -3,16 +3,10 @@
 import numpy as np
 import pytest
 
-from fe_update.daf.statistics import ensemble_statistics
+from fe_update.daf.statistics import EnsembleStatistics
 from fe_update.daf.studies import run_cell
 from fe_update.daf.study_file import parse_study
-
-MODEL1 = {"type": "model1", "speed_kmh": 60.0, "axle_spacing_m": 4.27,
-          "front_sprung_mass_kg": 7000.0, "front_unsprung_mass_kg": 1500.0,
-          "front_suspension_N_m": 2.47e6, "front_suspension_damping_Ns_m": 3.0e4,
-          "front_tyre_N_m": 3.74e6, "rear_sprung_mass_kg": 10735.0,
-          "rear_unsprung_mass_kg": 1000.0, "rear_suspension_N_m": 4.23e6,
-          "rear_suspension_damping_Ns_m": 4.0e4, "rear_tyre_N_m": 4.6e6}
+from tests.daf.trucks import MODEL1
 
 
 def _study(road, samples=8):
@@ -30,16 +24,17 @@ def test_response_std_scales_with_roughness_amplitude():
     profile is 4x class A (Gd ratio 4^2 = 16), so the std history of the midspan deflection is
     exactly 4x (to rounding), and the mean equals the smooth-road response plus 4x the
     class-A mean deviation."""
-    resp = {}
+    st = {}
     for cls in ("A", "C"):
-        resp[cls] = run_cell(_study({"class": cls}), np.random.default_rng(11),
-                             keep_response=True).response
+        h = run_cell(_study({"class": cls}), np.random.default_rng(11),
+                     keep_response=True).histories["disp_m"]
+        st[cls] = EnsembleStatistics(h.time_s, h.mean[:, 1:2], h.std[:, 1:2], ("L/2",),
+                                     h.n_samples, h.ddof)
     smooth = run_cell(_study({"profile": "smooth"}), np.random.default_rng(11),
-                      keep_response=True).response
-    st = {k: ensemble_statistics(r.disp_m[:, :, -2], r.time_s, ["L/2"]) for k, r in resp.items()}
+                      keep_response=True).histories["disp_m"]
     scale = st["A"].std.max()
     assert np.allclose(st["C"].std, 4.0 * st["A"].std, rtol=0, atol=1e-9 * scale)
-    base = smooth.disp_m[0, :, -2][:, None]
+    base = smooth.mean[:, 1:2]
     assert np.allclose(st["C"].mean - base, 4.0 * (st["A"].mean - base), rtol=0,
                        atol=1e-9 * scale)
 

@@ -1,0 +1,101 @@
+"""DAF on the engineer's own bridge: FE modes of a model file, one channel per girder."""
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as sla
+import tomli_w
+
+from fe_update.daf.cells import run_cell
+from fe_update.daf.fe_bridge import fe_cell_bridge
+from fe_update.daf.grid import study_context
+from fe_update.daf.studies import run_study
+from fe_update.daf.study_file import parse_study
+from fe_update.fe import build_bridge
+from fe_update.model import load_model
+
+ROOT = Path(__file__).resolve().parents[2]
+TRUCK = {"type": "moving_force", "axle_loads_N": [1.0e5, 1.5e5], "axle_spacings_m": [4.0],
+         "track_width_m": 1.8}
+M3 = {"type": "model3", "sprung_mass_kg": 16800.0, "pitch_inertia_kg_m2": 6.0e4,
+      "roll_inertia_kg_m2": 1.2e4, "front_axle_to_cg_m": 2.9, "axle_spacing_m": 4.5,
+      "track_width_m": 2.0, "speed_kmh": 60.0}
+for _c, (_mu, _ks, _cs, _kt) in {"front_left": (350.0, 8e5, 6e3, 1.75e6),
+                                 "front_right": (350.0, 8e5, 6e3, 1.75e6),
+                                 "rear_left": (500.0, 1.6e6, 1.2e4, 3.5e6),
+                                 "rear_right": (500.0, 1.6e6, 1.2e4, 3.5e6)}.items():
+    M3.update({f"{_c}_unsprung_mass_kg": _mu, f"{_c}_suspension_N_m": _ks,
+               f"{_c}_suspension_damping_Ns_m": _cs, f"{_c}_tyre_N_m": _kt})
+
+
+@pytest.fixture(scope="module")
+def model_dir(tmp_path_factory):
+    """The example bridge on a coarse mesh (12 elements per span), as a model file."""
+    folder = tmp_path_factory.mktemp("fe_daf")
+    data = tomllib.loads((ROOT / "models" / "example_bridge.toml").read_text())
+    data["mesh"]["elements_per_span"] = 12
+    (folder / "coarse.toml").write_text(tomli_w.dumps(data))
+    return folder
+
+
+def _study(kind="response_statistics", response="deflection", vehicle=None, modes=12,
+           road=None, grid=None, samples=2):
+    return parse_study({
+        "study": {"type": kind, "samples": samples, "seed": 4, "response": response},
+        "bridge": {"type": "fe", "model": "coarse.toml", "modes": modes},
+        "vehicle": vehicle or {**TRUCK, "speed_kmh": 2.0},
+        "road": road or {"profile": "smooth", "approach_m": 0.0},
+        "grid": grid or {}})
+
+
+@pytest.mark.parametrize("response", ["deflection", "moment"])
+def test_crawling_truck_has_daf_one_on_every_girder(model_dir, response):
+    """Reference: the quasi-static limit (Fryba 1972: the DAF of a linear bridge tends to 1
+    as the speed parameter alpha -> 0): two axles at 2 km/h on a smooth road, deflection
+    above and composite moment of each of the 4 girders: DAF within 0.3 % of 1 (measured
+    1.0004-1.0007)."""
+    study = _study(response=response)
+    cb = fe_cell_bridge(study_context(study, model_dir).fe, study)
+    cell = run_cell(study, None, cell_bridge=cb)
+    assert len(cell.channel_daf) == 4
+    for d in cell.channel_daf.values():
+        assert d.mean == pytest.approx(1.0, abs=3e-3)
+
+
+def test_girder_static_influence_converges_to_the_static_fe_solve(model_dir):
+    """Reference: a static solve of the full FE model, K u = f, for a unit load at
+    (12, 0.6) m: the modal static deflection above each girder (the DAF's static crawl)
+    within 2.5 % with 12 modes and 1 % with 30 (modal truncation; measured 1.9 % and
+    below 1 %)."""
+    bridge = build_bridge(load_model(model_dir / "coarse.toml"))
+    N = bridge.vertical_interpolation(np.array([[12.0, 0.6]]))
+    u = sla.spsolve(bridge.K.tocsc(), -np.asarray(N.todense()).ravel())
+    errors = []
+    for modes in (12, 30):
+        study = _study(modes=modes)
+        cb = fe_cell_bridge(study_context(study, model_dir).fe, study)
+        exact = -(bridge.vertical_interpolation(cb.stations_xy) @ u)
+        errors.append(np.max(np.abs(cb.influence(np.array([12.0]), 0.6)[0] / exact - 1)))
+    assert errors[0] < 0.025 and errors[1] < 0.01 and errors[1] < errors[0]
+
+
+def test_lanes_mirror_the_girders_and_model3_rolls_on_the_deck(model_dir):
+    """Reference: symmetry of the bridge. On paired rough-road samples a centred Model-3
+    truck loads the girders symmetrically (g1 = g4, g2 = g3 within 1e-6), lanes at -1.2 and
+    +1.2 m mirror each other (g1 <-> g4), and an eccentric lane loads its girder more than
+    the centred lane does."""
+    study = _study(kind="lane_roughness", response="moment", vehicle=M3, samples=4,
+                   road={"class": "B", "approach_m": 10.0, "band_cycles_m": [0.05, 2.0],
+                         "dx_m": 0.1},
+                   grid={"lanes_m": [-1.2, 0.0, 1.2]})
+    res = run_study(study, base_dir=model_dir)
+    t = res.table.set_index("lane_y_m")
+    g = [f"daf_mean_g{i}" for i in range(1, 5)]
+    centre = t.loc[0.0, g].to_numpy(float)
+    np.testing.assert_allclose(centre, centre[::-1], rtol=1e-6)
+    np.testing.assert_allclose(t.loc[-1.2, g].to_numpy(float), t.loc[1.2, g].to_numpy(float)[::-1],
+                               rtol=1e-6)
+    assert t.loc[1.2, "static_peak"] == pytest.approx(t.loc[-1.2, "static_peak"], rel=1e-6)
+    assert t.loc[1.2, "static_peak"] > t.loc[0.0, "static_peak"]
