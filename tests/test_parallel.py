@@ -106,3 +106,30 @@ def test_fe_design_points_on_a_cluster_equal_serial(cluster):
     remote = FEForward(model, keys, sensors, 3, scheduler=cluster.scheduler_address)(points)
     for a, b in zip(serial, remote):
         assert np.array_equal(a, b)
+
+
+@pytest.mark.slow
+def test_identification_runs_on_a_cluster_equal_serial(cluster):
+    """The runs of a workbook's identification (two runs of the example workbook, 150
+    particles, no least-squares refinement) on the cluster: every identified mean, std and
+    interval bit-identical to the serial runs (each run keeps its own seed)."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from fe_update.identify.identification import IdentifyOptions
+    from fe_update.identify.workbook_runs import identify_all_runs
+    from fe_update.model import load_model
+    from fe_update.vbi.bridge import fe_bridge
+    from fe_update.workbook import read_workbook
+
+    root = Path(__file__).resolve().parents[1]
+    wb = read_workbook(root / "field_data" / "example_bridge.xlsx")
+    wb = replace(wb, runs=wb.runs[:2])
+    bridge = fe_bridge(load_model(root / "models" / "example_bridge.toml"), 20)
+    options = IdentifyOptions(n_particles=150, refine=False)
+    serial = identify_all_runs(wb, bridge, options, seed=3)
+    remote = identify_all_runs(wb, bridge, options, seed=3, scheduler=cluster.scheduler_address)
+    assert len(remote) == 2
+    for a, b in zip(serial, remote):
+        for field in ("mean", "std", "ci95", "predicted_acc_m_s2"):
+            assert np.array_equal(getattr(a, field), getattr(b, field)), field
