@@ -24,6 +24,7 @@ from fe_update.daf.cells import run_cell  # noqa: E402
 from fe_update.daf.fe_bridge import fe_cell_bridge  # noqa: E402
 from fe_update.daf.grid import study_context  # noqa: E402
 from fe_update.daf.study_file import load_study  # noqa: E402
+from fe_update.vbi.passage import passage_time_grid  # noqa: E402
 
 LOOP = 10
 
@@ -44,9 +45,11 @@ def main(samples: int = 200) -> None:
         run_cell(one, np.random.default_rng(i), cell_bridge=cb, **kw)
     t_loop, c_loop = time.perf_counter() - t0, time.process_time() - c0
     per = t_loop / LOOP
+    steps = passage_time_grid(cb.length_m, study.vehicle.axle_spacing_m, 60 / 3.6, cell.dt_s,
+                              study.road.run_up_m()).size
     print(f"example bridge, {cb.bridge.n_modes} FE modes ({t_modes:.2f} s modal analysis and "
           f"girder moments), Model-3 at 60 km/h, lane +1.2 m, {samples} passages, "
-          f"{cell.n_steps or 'n/a'} steps of {cell.dt_s:.3g} s")
+          f"{steps} steps of {cell.dt_s:.3g} s")
     print(f"  batched cell (ours): {t_batch:7.2f} s wall, {c_batch:6.2f} s CPU; governing DAF "
           f"{cell.daf.mean:.3f} ± {cell.daf.se:.3f} (se)")
     print(f"  per-passage loop (reference): {LOOP} passages {t_loop:.2f} s wall, {c_loop:.2f} s "

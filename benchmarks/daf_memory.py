@@ -41,7 +41,7 @@ def worker(samples: int, one_batch: bool) -> dict:
     from fe_update.daf import cells
 
     if one_batch:
-        cells.MEMORY_BUDGET_BYTES = float("inf")
+        cells.MEMORY_BUDGET_BYTES = 1e18  # one chunk: all samples in one VBI batch
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     t0, c0 = time.perf_counter(), time.process_time()
     cell = cells.run_cell(_study(samples), np.random.default_rng(3))

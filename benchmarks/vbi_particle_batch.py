@@ -33,6 +33,7 @@ from fe_update.vbi.bridge import fe_bridge
 from fe_update.vbi.particles import ParticleBatch
 from fe_update.vbi.profile import measured_road
 from fe_update.vbi.solver import VBIStepper
+from fe_update.workbook import Profile
 
 NAMES = ["front_sprung_mass_kg", "rear_sprung_mass_kg", "front_suspension_N_m",
          "rear_suspension_N_m", "front_suspension_damping_Ns_m", "rear_suspension_damping_Ns_m"]
@@ -59,7 +60,8 @@ def main(n_particles: int = 2000) -> None:
     vehicles = build_vehicles(1, fixed, NAMES, theta)
     chain = np.arange(-10.0, 35.0, 0.5)
     elev = 6.0 * np.sin(2 * np.pi * chain / 3.1) + 4.0 * np.sin(2 * np.pi * chain / 1.7)
-    road = measured_road(chain, elev, np.arange(-60.0, 84.0 + 0.025, 0.05))
+    road = measured_road(Profile(chainage_m=chain, elevation_mm=elev),
+                         np.arange(-60.0, 84.0 + 0.025, 0.05))
     sensors = np.array([[12.0, -1.2], [6.0, -1.2]])
     stepper = VBIStepper(bridge, vehicles, road, 60.0 / 3.6, -1.5, 1, 1.0 / (FS * SUBSTEPS),
                          sensors)
