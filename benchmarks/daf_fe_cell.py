@@ -20,11 +20,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from fe_update.daf.cells import run_cell  # noqa: E402
-from fe_update.daf.fe_bridge import fe_cell_bridge  # noqa: E402
-from fe_update.daf.grid import study_context  # noqa: E402
-from fe_update.daf.study_file import load_study  # noqa: E402
-from fe_update.vbi.passage import passage_time_grid  # noqa: E402
+from fe_update.daf.cells import run_cell
+from fe_update.daf.fe_bridge import fe_cell_bridge
+from fe_update.daf.grid import study_context
+from fe_update.daf.study_file import load_study
+from fe_update.vbi.passage import passage_time_grid
 
 LOOP = 10
 

@@ -18,10 +18,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from fe_update.daf.studies import run_study  # noqa: E402
-from fe_update.daf.study_file import load_study  # noqa: E402
-from fe_update.parallel import scheduler_address  # noqa: E402
-from fe_update.report import kit  # noqa: E402
+from fe_update.daf.studies import run_study
+from fe_update.daf.study_file import load_study
+from fe_update.parallel import scheduler_address
+from fe_update.report import kit
 
 SPAN_STUDIES = {
     "Model-1, class A, f1 = 95.4 L^-0.933": ("span_speed_model1.toml", {}),
@@ -37,7 +37,7 @@ def _figure_daf_vs_span(results: dict) -> bytes:
     fig, ax = plt.subplots(figsize=(6.6, 4.2))
     for label, (res, _) in results.items():
         t = res.table
-        v = 60.0 if 60.0 in set(t.speed_kmh) else sorted(set(t.speed_kmh))[0]
+        v = 60.0 if 60.0 in set(t.speed_kmh) else min(t.speed_kmh)
         row = t[t.speed_kmh == v].sort_values("span_m_grid")
         ax.errorbar(row.span_m_grid, row.daf_mean, yerr=row.daf_se, marker="o", ms=3,
                     capsize=2, label=f"{label} ({v:g} km/h)")

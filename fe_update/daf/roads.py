@@ -98,7 +98,7 @@ def cell_road(bank: RoadBank | None, road: RoadSpec, length_m: float, spans_m,
     mean = mean_profile(road, x, spans_m, length_m, direction)
     if bank is None or not road.rough:
         return prof.build_road(x, mean, None, None, 1, road.contact_length_m)
-    i0 = int(round((x[0] - bank.x[0]) / bank.dx))
+    i0 = round((x[0] - bank.x[0]) / bank.dx)
     if i0 < 0 or i0 + x.size > bank.x.size or abs(bank.dx - (x[1] - x[0])) > 1e-12 * bank.dx:
         raise InputError(f"road: a cell's road ({x[0]:g} .. {x[-1]:g} m) lies outside the "
                          f"study's sample grid ({bank.x[0]:g} .. {bank.x[-1]:g} m)")

@@ -96,17 +96,22 @@ def _by_class(study, ctx, progress, scheduler, key: str, values, classes) -> dic
                      for c in classes for x in values], progress, scheduler)
 
 
+def _class_curves(cells, xs, classes, name: str, title: str, x_label: str) -> CurvePanel:
+    """Mean DAF (± 1 std band) vs x per roughness class, with the code lines."""
+    any_cell = next(iter(cells.values()))
+    return CurvePanel(name, title, x_label, "DAF",
+                      _curve_series(cells, xs, classes, lambda c: f"class {c}"),
+                      code_lines(xs, any_cell.span_m, any_cell.f1_hz))
+
+
 def roughness_speed(study: StudyFile, progress=None, ctx=None, scheduler=None) -> StudyResult:
     """DAF vs vehicle speed for each ISO 8608 roughness class (fixed bridge)."""
     t0 = time.perf_counter()
     g = study.grid
     speeds, classes = list(g.speeds_kmh), [c.upper() for c in g.classes]
     cells = _by_class(study, ctx, progress, scheduler, "speed_kmh", speeds, classes)
-    any_cell = next(iter(cells.values()))
-    panels = [CurvePanel("daf_vs_speed", "DAF vs speed per roughness class (band: ± 1 std)",
-                         "speed (km/h)", "DAF",
-                         _curve_series(cells, speeds, classes, lambda c: f"class {c}"),
-                         code_lines(speeds, any_cell.span_m, any_cell.f1_hz))]
+    panels = [_class_curves(cells, speeds, classes, "daf_vs_speed",
+                            "DAF vs speed per roughness class (band: ± 1 std)", "speed (km/h)")]
     if len(classes) > 1 and len(speeds) > 1:
         panels.append(ContourPanel("daf_contour", "Mean DAF: roughness class × speed",
                                    "speed (km/h)", "roughness class index (A = 0)", speeds,
@@ -126,10 +131,9 @@ def lane_roughness(study: StudyFile, progress=None, ctx=None, scheduler=None) ->
     lanes, classes = list(g.lanes_m), [c.upper() for c in (g.classes or [study.road.class_])]
     cells = _by_class(study, ctx, progress, scheduler, "lane_y_m", lanes, classes)
     any_cell = next(iter(cells.values()))
-    panels = [CurvePanel("daf_vs_lane", "DAF (governing girder) vs lane per roughness class",
-                         "lane centreline y (m)", "DAF",
-                         _curve_series(cells, lanes, classes, lambda c: f"class {c}"),
-                         code_lines(lanes, any_cell.span_m, any_cell.f1_hz))]
+    panels = [_class_curves(cells, lanes, classes, "daf_vs_lane",
+                            "DAF (governing girder) vs lane per roughness class",
+                            "lane centreline y (m)")]
     for c in classes:
         per_girder = {lab: (lanes, [cells[(y, c)].channel_daf[lab].mean for y in lanes],
                             [cells[(y, c)].channel_daf[lab].std for y in lanes])

@@ -118,7 +118,7 @@ def _pair_blocks(s: np.ndarray):
     matrix: each complex pair (its member with Im > 0) is one block, the real eigenvalues
     are taken two by two. Returns the eigenvalue indices of each block's two components
     first, second (n_b, nv) and is_complex (n_b, nv)."""
-    _nb, n2 = s.shape
+    n2 = s.shape[1]
     key = np.where(s.imag > 0, 0, np.where(s.imag == 0, 1, 2))
     order = np.argsort(key, axis=1, kind="stable")
     n_c = np.sum(s.imag > 0, axis=1)[:, None]

@@ -30,7 +30,7 @@ from fe_update.vbi.bridge import ModalBridge
 from fe_update.vbi.dense import DenseChunks
 from fe_update.vbi.integrators import Integrator, StepLoop, VBIResponse
 from fe_update.vbi.particles import ParticleBatch
-from fe_update.vbi.passage import Passage, plan_passage
+from fe_update.vbi.passage import plan_passage
 from fe_update.vbi.profile import RoadProfile
 from fe_update.vbi.shared import SharedVehicleMap
 from fe_update.vbi.system import BETA, GAMMA, CoupledSystem, StepOutput, VBIState
@@ -87,6 +87,18 @@ def choose_integrator(system: CoupledSystem, method: str = "auto") -> Integrator
     return SharedVehicleMap(system) if shared else DenseChunks(system)
 
 
+def _from_system(path: str, doc: str) -> property:
+    """A read-only attribute of the facade taken from ``self.system`` along ``path``."""
+
+    def get(self):
+        obj = self.system
+        for name in path.split("."):
+            obj = getattr(obj, name)
+        return obj
+
+    return property(get, doc=doc)
+
+
 class VBIStepper:
     """Newmark stepper of the coupled system for a batch of vehicles/roads (the facade).
 
@@ -133,44 +145,16 @@ class VBIStepper:
         return cls(system.bridge, system.vehicle, system.passage.road,
                    system.passage.speed_m_s, system=system)
 
-    # -- what the callers read -----------------------------------------------------------------
-    @property
-    def passage(self) -> Passage:
-        return self.system.passage
-
-    @property
-    def bridge(self) -> ModalBridge:
-        return self.system.bridge
-
-    @property
-    def vehicle(self) -> VehicleModel:
-        return self.system.vehicle
-
-    @property
-    def road(self) -> RoadProfile:
-        return self.system.passage.road
-
-    @property
-    def time_s(self) -> np.ndarray:
-        """(n_steps,) s from the front wheel's entrance."""
-        return self.system.passage.time_s
-
-    @property
-    def n_steps(self) -> int:
-        return self.system.passage.n_steps
-
-    @property
-    def dt_s(self) -> float:
-        return self.system.passage.dt_s
-
-    @property
-    def stations_xy(self) -> np.ndarray:
-        """(n_stations, 2) output points (x, y), m."""
-        return self.system.passage.stations_xy_m
-
-    @property
-    def n_batch(self) -> int:
-        return self.system.n_batch
+    # -- what the callers read (from the system and its passage) ------------------------------
+    passage = _from_system("passage", "the :class:`~fe_update.vbi.passage.Passage`")
+    bridge = _from_system("bridge", "the ModalBridge")
+    vehicle = _from_system("vehicle", "the VehicleModel batch")
+    road = _from_system("passage.road", "the RoadProfile")
+    time_s = _from_system("passage.time_s", "(n_steps,) s from the front wheel's entrance")
+    n_steps = _from_system("passage.n_steps", "number of time levels")
+    dt_s = _from_system("passage.dt_s", "time step, s")
+    stations_xy = _from_system("passage.stations_xy_m", "(n_stations, 2) output points, m")
+    n_batch = _from_system("n_batch", "batch members")
 
     def shared_vehicle(self) -> bool:
         return self.system.shared_vehicle()

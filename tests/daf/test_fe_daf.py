@@ -15,19 +15,15 @@ from fe_update.daf.studies import run_study
 from fe_update.daf.study_file import parse_study
 from fe_update.fe import build_bridge
 from fe_update.model import load_model
+from tests.vbi.trucks import CORNERS, model3_keys
 
 ROOT = Path(__file__).resolve().parents[2]
 TRUCK = {"type": "moving_force", "axle_loads_N": [1.0e5, 1.5e5], "axle_spacings_m": [4.0],
          "track_width_m": 1.8}
-M3 = {"type": "model3", "sprung_mass_kg": 16800.0, "pitch_inertia_kg_m2": 6.0e4,
-      "roll_inertia_kg_m2": 1.2e4, "front_axle_to_cg_m": 2.9, "axle_spacing_m": 4.5,
-      "track_width_m": 2.0, "speed_kmh": 60.0}
-for _c, (_mu, _ks, _cs, _kt) in {"front_left": (350.0, 8e5, 6e3, 1.75e6),
-                                 "front_right": (350.0, 8e5, 6e3, 1.75e6),
-                                 "rear_left": (500.0, 1.6e6, 1.2e4, 3.5e6),
-                                 "rear_right": (500.0, 1.6e6, 1.2e4, 3.5e6)}.items():
-    M3.update({f"{_c}_unsprung_mass_kg": _mu, f"{_c}_suspension_N_m": _ks,
-               f"{_c}_suspension_damping_Ns_m": _cs, f"{_c}_tyre_N_m": _kt})
+#: a left/right symmetric Model-3 (the default corners with the front-left suspension)
+CORNERS_SYMMETRIC = {**CORNERS, "front_right": CORNERS["front_left"],
+                     "rear_right": CORNERS["rear_left"]}
+M3 = {"type": "model3", "speed_kmh": 60.0, **model3_keys(CORNERS_SYMMETRIC)}
 
 
 @pytest.fixture(scope="module")

@@ -33,7 +33,7 @@ def test_every_cell_sees_the_same_road_samples():
     short = cell_road(bank, study.road, 15.0, [15.0], 4.27, range(3, 9))
     long_ = cell_road(bank, study.road.model_copy(update={"class_": "D"}), 30.0, [30.0], 4.27,
                       range(3, 9))
-    i0 = int(round((short.x_m[0] - long_.x_m[0]) / 0.1))
+    i0 = round((short.x_m[0] - long_.x_m[0]) / 0.1)
     window = long_.elevation_m[:, :, i0 : i0 + short.x_m.size]
     assert np.array_equal(short.x_m, long_.x_m[i0 : i0 + short.x_m.size])
     np.testing.assert_allclose(window, 4.0 * short.elevation_m, rtol=1e-12, atol=1e-15)

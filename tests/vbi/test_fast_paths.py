@@ -5,6 +5,7 @@ import numpy as np
 
 from fe_update.vbi import beam_bridge, build_road, iso8608_profiles, model1, model3
 from fe_update.vbi.solver import VBIStepper
+from tests.vbi.trucks import model3_keys
 
 FIELDS = ("disp_m", "vel_m_s", "acc_m_s2", "moment_Nm", "contact_N", "vehicle_disp",
           "vehicle_vel", "vehicle_acc", "modal_q")
@@ -64,15 +65,7 @@ def test_shared_path_model3_single_passage():
     left = iso8608_profiles(x, "B", np.random.default_rng(5), 1)
     right = iso8608_profiles(x, "B", np.random.default_rng(6), 1)
     road = build_road(x, None, left, right, 1)
-    corners = {}
-    for corner, (mu, ks, cs, kt) in {"front_left": (350.0, 8e5, 6e3, 1.75e6),
-                                     "front_right": (350.0, 9e5, 6e3, 1.75e6),
-                                     "rear_left": (500.0, 1.6e6, 1.2e4, 3.5e6),
-                                     "rear_right": (500.0, 1.5e6, 1.2e4, 3.5e6)}.items():
-        corners.update({f"{corner}_unsprung_mass_kg": mu, f"{corner}_suspension_N_m": ks,
-                        f"{corner}_suspension_damping_Ns_m": cs, f"{corner}_tyre_N_m": kt})
-    veh = model3(sprung_mass_kg=16800.0, pitch_inertia_kg_m2=6.0e4, roll_inertia_kg_m2=1.2e4,
-                 front_axle_to_cg_m=2.9, axle_spacing_m=4.5, track_width_m=2.0, **corners)
+    veh = model3(**model3_keys())
     st = VBIStepper(bridge, veh, road, 16.0, 0.8, 1, 1e-3, [[12.0, 0.8], [6.0, 0.0]], 3.0)
     _close(st.simulate(method="dense"), st.simulate(method="steps"))
 

@@ -19,6 +19,7 @@ from fe_update.vbi import (
 )
 from fe_update.vbi.direct_fe import direct_simulate
 from fe_update.vbi.solver import VBIStepper
+from tests.vbi.trucks import MODEL1_KEYS
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -69,20 +70,9 @@ def test_modal_solver_matches_direct_fe_integration(coarse_example, kind):
     vehicle = {
         "moving_force": moving_forces([1e5], [0.0], 2.0),
         "sprung_mass": sprung_mass(1.0e4, 2.0e6, 0.0, track_width_m=2.0),
-        "model1": model1(
-            front_sprung_mass_kg=5800,
-            front_unsprung_mass_kg=700,
-            front_suspension_N_m=1.6e6,
-            front_suspension_damping_Ns_m=1.2e4,
-            front_tyre_N_m=3.5e6,
-            rear_sprung_mass_kg=11000,
-            rear_unsprung_mass_kg=1000,
-            rear_suspension_N_m=3.2e6,
-            rear_suspension_damping_Ns_m=2.4e4,
-            rear_tyre_N_m=7e6,
-            axle_spacing_m=4.5,
-            track_width_m=2.0,
-        ),
+        "model1": model1(**{**MODEL1_KEYS, "front_suspension_N_m": 1.6e6,
+                            "front_suspension_damping_Ns_m": 1.2e4, "rear_suspension_N_m": 3.2e6,
+                            "rear_suspension_damping_Ns_m": 2.4e4}),
     }[kind]
     stations = [[12.0, 0.0], [6.0, 1.2]]
     road = smooth_road(-20, 60)

@@ -8,9 +8,7 @@ import pytest
 from fe_update.vbi import beam_bridge, build_road, iso8608_profiles, model1, model2, model3
 from fe_update.vbi.particles import VehicleModes, spd_solve
 from fe_update.vbi.solver import VBIStepper
-
-M3_CORNERS = {"front_left": (350.0, 8e5, 6e3, 1.75e6), "front_right": (350.0, 9e5, 6e3, 1.75e6),
-              "rear_left": (500.0, 1.6e6, 1.2e4, 3.5e6), "rear_right": (500.0, 1.5e6, 1.2e4, 3.5e6)}
+from tests.vbi.trucks import CORNERS, model3_keys
 
 
 def _road(bridge, rng, n):
@@ -68,13 +66,9 @@ def test_model3_four_wheels_and_model2_body_modes():
     rng = np.random.default_rng(7)
     bridge = beam_bridge(None, 1.5e10, 9e3, n_modes=8, damping_ratio=0.02,
                          spans_m=[14.0, 18.0])
-    corners = {}
-    for c, (mu, ks, cs, kt) in M3_CORNERS.items():
-        corners.update({f"{c}_unsprung_mass_kg": mu, f"{c}_suspension_N_m": ks * rng.uniform(
-            0.8, 1.2, 4), f"{c}_suspension_damping_Ns_m": cs, f"{c}_tyre_N_m": kt})
-    m3 = model3(sprung_mass_kg=rng.uniform(14e3, 18e3, 4), pitch_inertia_kg_m2=6.0e4,
-                roll_inertia_kg_m2=1.2e4, front_axle_to_cg_m=2.9, axle_spacing_m=4.5,
-                track_width_m=2.0, **corners)
+    corners = {c: (mu, ks * rng.uniform(0.8, 1.2, 4), cs, kt)
+               for c, (mu, ks, cs, kt) in CORNERS.items()}
+    m3 = model3(**model3_keys(corners, sprung_mass_kg=rng.uniform(14e3, 18e3, 4)))
     _assert_matches_step_loop(_stepper(bridge, m3, _road(bridge, rng, 1), rng))
     m2 = model2(body_length_m=9.0, body_mass_kg_m=rng.uniform(1500, 2500, 3), body_EI_Nm2=4e8,
                 body_modes=2, body_damping_ratio=0.02, front_axle_from_body_front_m=1.5,
