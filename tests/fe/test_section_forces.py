@@ -24,6 +24,7 @@ def _model(girders: int, width: float, spacing: float):
     length (a simply supported span: no horizontal reaction) and are vertically rigid."""
     data = tomllib.loads((ROOT / "models" / "example_bridge.toml").read_text())
     data.pop("cross_girder")
+    data.pop("update")  # the stiff bearings lie outside its calibration bounds
     data["geometry"].update(girder_count=girders, deck_width_m=width, girder_spacing_m=spacing,
                             cross_girders_at=[])
     data["bearings"].update(vertical_N_m=1e13, longitudinal_N_m=1e4)
@@ -77,7 +78,7 @@ def test_modal_girder_moments_converge_like_the_beam_series():
     modes = modal_analysis(_model(2, 3.0, 1.2), 40)
     Mk, _ = modal_girder_moments(modes, L / 2)  # (2, n_modes), z-up shapes
     phi = modes.vertical_at(np.array([[L / 2, 0.0]]))[:, 0]
-    terms = Mk[0] * phi * (-P) / modes.angular_frequencies**2 / (P * L / 8)
+    terms = Mk[0] * phi * (-P) / (2 * np.pi * modes.frequencies_hz) ** 2 / (P * L / 8)
     bending = [i for i, d in enumerate(modes.descriptions) if d.startswith("vertical bending")]
     assert terms[bending[0]] == pytest.approx(8 / np.pi**2, rel=2e-3)
     ratios = []
