@@ -1,8 +1,8 @@
 """Refresh the README's DAF figures and trend table from a run of the shipped studies.
 
 Runs the span x speed studies (heavy decks whose f1 follows the span relation: Model-1 on
-class A and on class B, Model-2; the light beam of fixed section on class C) and the FE study
-of the calibrated example bridge, with ``--samples`` road samples per cell (paired: the same
+class A and on class B, Model-2; the light beam of fixed section on class C), the model
+comparison (approach settlement) and the FE study of the calibrated example bridge, with ``--samples`` road samples per cell (paired: the same
 samples in every cell), writes ``docs/figures/*.png`` and prints the trend rows (± standard
 error) in the README's table format.
 
@@ -49,19 +49,31 @@ def _figure_daf_vs_span(results: dict) -> bytes:
 
 
 def _figure_girders(res) -> bytes:
+    """Left: DAF per girder vs lane on class B; right: the governing girder's DAF per class
+    with the OHBDC value (at the FE first flexural frequency) and AASHTO."""
     import matplotlib.pyplot as plt
 
     t = res.table
-    fig, ax = plt.subplots(figsize=(6.6, 4.2))
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9.6, 4.0))
     g = sorted(c for c in t.columns if c.startswith("daf_mean_g"))
+    row = t[t.road_class == "B"].sort_values("lane_y_m")
+    for i, col in enumerate(g):
+        a.errorbar(row.lane_y_m, row[col], yerr=row[col.replace("mean", "se")], marker="o",
+                   ms=3, capsize=2, label=f"girder {i + 1}")
+    kit.finish_axes(a, "lane centreline y (m)", "girder moment DAF (± 1 se)",
+                    "Per girder, class B", title_size=10)
+    a.legend(fontsize=7)
     for c in sorted(set(t.road_class)):
         row = t[t.road_class == c].sort_values("lane_y_m")
-        for i, col in enumerate(g):
-            ax.plot(row.lane_y_m, row[col], marker="o", ms=3, color=f"C{i}",
-                    ls="-" if c == "B" else ":", label=f"girder {i + 1}, class {c}")
-    kit.finish_axes(ax, "lane centreline y (m)", "girder moment DAF",
-                    "Calibrated example bridge: DAF per girder vs lane (Model-3)", title_size=10)
-    ax.legend(fontsize=6, ncol=2)
+        b.errorbar(row.lane_y_m, row.daf_mean, yerr=row.daf_se, marker="o", ms=3, capsize=2,
+                   label=f"class {c}")
+    for code, style in (("code_OHBDC 1983", "-."), ("code_AASHTO LRFD", "--")):
+        b.axhline(float(t[code].iloc[0]), color="grey", ls=style, lw=1,
+                  label=code.removeprefix("code_"))
+    kit.finish_axes(b, "lane centreline y (m)", "DAF of the governing girder (± 1 se)",
+                    "Governing girder, per roughness class", title_size=10)
+    b.legend(fontsize=7)
+    fig.suptitle("Calibrated example bridge, Model-3: girder moment DAF vs lane", fontsize=10)
     fig.tight_layout()
     return kit.figure_png(fig, 110)
 
@@ -84,6 +96,16 @@ def main(argv=None) -> int:
         parts = [f"{r.change_pct:+.1f} ± {r.se_pct:.1f} % ({r['speed (km/h)']} km/h)"
                  for _, r in tr.iterrows()]
         print(f"| DAF, span 15 → 35 m | {label}, {a.samples} samples | {'; '.join(parts)} |")
+        if name == "span_speed_model2.toml":
+            sp = res.trends[res.trends.trend.str.startswith("DAF change, speed")]
+            parts = [f"{r.change_pct:+.1f} ± {r.se_pct:.1f} % (L {r['span (m)']} m)"
+                     for _, r in sp.iterrows()]
+            print(f"| DAF, speed 40 → 80 km/h | {label}, {a.samples} samples | "
+                  f"{'; '.join(parts)} |")
+    comp = run_study(load_study(ROOT / "studies" / "model_comparison.toml", samples=a.samples,
+                                jobs=a.jobs), scheduler=scheduler)
+    for _, r in comp.acceptance.iterrows():
+        print(f"| {r.trend} | {a.samples} samples | {r['this run (± 1 se)']} |")
     fe = run_study(load_study(ROOT / "studies" / "fe_example_lanes.toml", samples=a.samples,
                               jobs=a.jobs), base_dir=ROOT / "studies", scheduler=scheduler)
     out = ROOT / "docs" / "figures"

@@ -1,8 +1,10 @@
 """Response statistics and dynamic amplification factor (DAF) studies with code values.
 
-Layers: array functions (:mod:`.statistics`, :mod:`.static`, :mod:`.codes`), the study
-runners over the VBI model (:mod:`.studies`, input schema :mod:`.study_file`), and the report
-and CLI on top (:mod:`.report`, :mod:`.cli`).
+Layers: array functions (:mod:`.statistics`, :mod:`.static`, :mod:`.codes`); the road samples
+of a study (:mod:`.roads`, common random numbers); one Monte Carlo cell (:mod:`.cells`, the FE
+bridge's girders in :mod:`.fe_bridge`); the grid of cells as units of work (:mod:`.grid`); the
+study types (:mod:`.studies`, input schema :mod:`.study_file`); the report and the command on
+top (:mod:`fe_update.report.daf`, :mod:`fe_update.cli.daf`).
 """
 
 from fe_update.daf.codes import (

@@ -168,7 +168,7 @@ def grid_trends(cells, xs, ys, x_label: str, y_label: str, is_paired: bool,
 def acceptance_row(trend: str, seed: str, values: list[tuple[str, float, float]], params: str,
                    seed_band: tuple[float, float] | None) -> dict:
     """A seed-trend comparison row; values [(where, trend %, se %), ...]."""
-    this = "; ".join(f"{t:+.1f} ± {se:.1f} % ({w})" for w, t, se in values)
+    this = "; ".join(f"{t:+.1f} ± {se:.1f} %" + (f" ({w})" if w else "") for w, t, se in values)
     lo = min(t - 2 * se for _, t, se in values)
     hi = max(t + 2 * se for _, t, se in values)
     if seed_band is None:
