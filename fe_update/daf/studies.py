@@ -182,8 +182,10 @@ def span_speed(study: StudyFile, progress=None, ctx=None, scheduler=None) -> Stu
         trends += grid_trends(cells, speeds, spans, "speed (km/h)", "span (m)", paired(study))
     notes = [(f"first bending frequency over the span family: "
              f"{', '.join(f'{L:g} m: {f:.2f} Hz' for L, f in zip(spans, f1s))}")]
-    if study.study.title.lower().startswith("light beam") or _is_light_beam(study):
+    if _is_light_beam(study):
         notes.append(LIGHT_BEAM_NOTE)
+    elif study.bridge.span_scaling.mode == "frequency_relation":
+        notes.append(WHY_SPAN_SPEED)
     return make_result(study, [cell_row(c) for c in cells.values()], panels, acceptance,
                        notes, t0, trends)
 
@@ -202,14 +204,13 @@ LIGHT_BEAM_NOTE = (
     "span instead; both settings are shown in the README.")
 
 WHY_SPAN_SPEED = (
-    "Where the span/speed trends differ from the seed's: the seed summary gives neither its "
-    "bridge family (how EI and mass change with span), its vehicle data (TATA 3516C-EX) nor "
-    "its roughness class, so this run uses the documented choices above. With the mass per "
-    "length constant and f1 following the span relation, f1 falls from about 7.6 Hz (15 m) "
-    "to 3.5 Hz (35 m), towards the truck's body bounce and pitch frequencies (about 2-3 Hz), "
-    "so the roughness-driven DAF rises with span instead of falling; with a fixed section the "
-    "15 m bridge is very stiff (13 Hz) and the trend is non-monotonic. The DAF standard error "
-    "of each cell mean is std/sqrt(samples), about 1 % at 30 samples.")
+    "Why this trend differs from the seed's: the seed summary gives neither its bridge family "
+    "(how EI and mass change with span), its vehicle data (TATA 3516C-EX) nor its roughness "
+    "class. With the mass per length constant and f1 following the span relation, f1 falls "
+    "from about 7.6 Hz (15 m) to 3.5 Hz (35 m), towards the truck's body bounce and pitch "
+    "frequencies (about 2-3 Hz), so the roughness-driven DAF rises with span. The seed's fall "
+    "appears for a light beam of fixed section on a class C road "
+    "(studies/span_speed_light_beam_class_c.toml).")
 
 SEED_TRENDS = {
     "model1": [("DAF change, span 15 -> 35 m", "falls 12 % to 15 %", (-15.0, -12.0), "span")],
