@@ -1,7 +1,7 @@
 """Benchmark: one FE-bridge DAF cell of 200 Model-3 passages on the example bridge.
 
 The calibrated example bridge of ``studies/fe_example_lanes.toml``
-(``models/example_bridge.updated.toml``, 20 FE modes with torsion), its Model-3 truck (roll on
+(``models/calibrated/example_bridge.updated.toml``, 20 FE modes with torsion), its Model-3 truck (roll on
 the real deck) at 60 km/h in a lane 1.2 m off the centreline, class B roughness on independent
 tracks, girder moments as the DAF channels. Ours: the cell as the study runs it (the 200 samples on
 the VBI batch axis: the shared-vehicle linear map). Reference, same run: the per-passage loop
