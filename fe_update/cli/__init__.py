@@ -13,8 +13,10 @@ with exit code 128 + the signal number (:mod:`fe_update.cli.interrupt`).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import sys
+from collections.abc import Iterator
 
 from fe_update.errors import InputError, ModelError
 
@@ -73,6 +75,39 @@ def run_with_limits(func, args) -> int:
         return func(args)
 
 
+@contextlib.contextmanager
+def about(source=None, **by_kind) -> Iterator[None]:
+    """Name the input file in an error raised by the block's work, so that a physically
+    unusable input or one too large to process says which file it is.
+
+    ``source``: the file a :class:`ModelError` (and any work-budget refusal) comes from;
+    ``by_kind``: files by the kind of input a :class:`~fe_update.budget.BudgetError` is about
+    (``model=``, ``ambient=``), e.g. ``about(model=args.model, ambient=args.workbook)``.
+    A numpy ``LinAlgError`` (a singular system) becomes a ModelError naming ``source``.
+    """
+    from numpy.linalg import LinAlgError
+
+    from fe_update.budget import BudgetError
+
+    try:
+        yield
+    except LinAlgError as exc:  # a system the file's values make numerically singular
+        if source is None:
+            raise
+        raise ModelError(f"{source}: the equations of the run are numerically singular "
+                         f"({exc}); check the file for extreme values (a near-zero or huge "
+                         "stiffness, mass or damping)") from None
+    except BudgetError as exc:
+        where = by_kind.get(exc.about, source)
+        if where is None or str(exc).startswith(str(where)):
+            raise
+        raise BudgetError(f"{where}: {exc}", exc.about) from None
+    except ModelError as exc:
+        if source is None or str(exc).startswith(str(source)):
+            raise
+        raise ModelError(f"{source}: {exc}") from None
+
+
 def run_guarded(func, args) -> int:
     """Run a subcommand; user-facing errors become one line and exit code 2, a stopping
     signal one line and 128 + its number (worker processes stopped, outputs released)."""
@@ -91,13 +126,17 @@ def run_guarded(func, args) -> int:
                 return int(func(args) or 0)
             finally:
                 stop.finishing()  # a signal from here on would only break the clean-up
-        except (InputError, ModelError) as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        except KeyboardInterrupt as exc:
-            stop_workers()
-            print(interrupted_message(exc, bool(outputs.published())), file=sys.stderr)
-            return exit_code(exc)
+        except (KeyboardInterrupt, Exception) as exc:
+            interruption = stop.interruption(exc)
+            if interruption is not None:
+                stop_workers()
+                print(interrupted_message(interruption, bool(outputs.published())),
+                      file=sys.stderr)
+                return exit_code(interruption)
+            if isinstance(exc, (InputError, ModelError)):
+                print(f"error: {exc}", file=sys.stderr)
+                return 2
+            raise
         finally:
             outputs.end_run()
 

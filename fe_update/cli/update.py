@@ -150,11 +150,15 @@ def format_summary(res, argv: list[str] | None = None) -> str:
     return "\n".join(lines)
 
 
-def calibrate_from_args(args):
+def calibrate_from_args(args, before_work=None):
     """Read the model and the workbook named by ``args`` and calibrate: the shared first half
-    of ``fe-update update`` and ``update_model.py``. Returns (CalibrationResult, workbook,
-    output folder)."""
+    of ``fe-update update`` and ``update_model.py``. ``before_work(workbook, model)`` runs the
+    caller's own checks after the inputs are read and before any FE work. Returns
+    (CalibrationResult, workbook, output folder)."""
+    from fe_update.cli import about
+    from fe_update.cli.checks import check_ambient_signal, check_sensors_on_deck
     from fe_update.model import load_model
+    from fe_update.model.schema import check_update_start
     from fe_update.outputs import RunOutputs
     from fe_update.parallel import scheduler_address
     from fe_update.updating.calibrate import update_bridge_model
@@ -167,13 +171,20 @@ def calibrate_from_args(args):
     if model.update is None or not model.update.parameters:
         raise InputError(f"{args.model}: no [[update.parameters]] to calibrate; add at least "
                          "one (key, lower, upper)")
+    check_update_start(model, str(args.model))
     options = _options(model, args)
     workbook = read_workbook(args.workbook)
-    res = update_bridge_model(model, workbook, workbook_name=str(args.workbook),
-                              source_model=str(args.model), n_modes=args.modes,
-                              use_oma=args.oma, options=options, n_jobs=args.jobs,
-                              progress=TerminalProgress(quiet=args.no_progress),
-                              scheduler=scheduler_address(args.scheduler))
+    check_sensors_on_deck(workbook.path, workbook.sensors, model, args.model)
+    if args.oma or workbook.modes is None:
+        check_ambient_signal(workbook)
+    if before_work is not None:
+        before_work(workbook, model)
+    with about(model=args.model, ambient=args.workbook):
+        res = update_bridge_model(model, workbook, workbook_name=str(args.workbook),
+                                  source_model=str(args.model), n_modes=args.modes,
+                                  use_oma=args.oma, options=options, n_jobs=args.jobs,
+                                  progress=TerminalProgress(quiet=args.no_progress),
+                                  scheduler=scheduler_address(args.scheduler))
     return res, workbook, out
 
 

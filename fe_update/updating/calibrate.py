@@ -35,6 +35,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from scipy.stats import qmc
 
 from fe_update.errors import InputError
+from fe_update.finite import require_finite
 from fe_update.oma.pairing import ModePairing
 from fe_update.updating.design import Alpha, Design, Face, build_design, to_coded, to_natural
 from fe_update.updating.ga import GAOptions, GeneticOptimizer
@@ -615,6 +616,9 @@ def update_bridge_model(model: BridgeModel, workbook, *, workbook_name: str,
         notes.append(mesh_correction_note(choice))
     cal = calibrate(forward, space, meas.frequencies_hz[order], meas.shapes[order], options)
     cal = _with_notes(cal, notes)
+    require_finite("model updating", "the FE runs or the response surfaces overflowed; check "
+                   "the [update] bounds and the measured modes", updated_parameters=cal.updated,
+                   updated_frequencies_hz=cal.updated_hz, updated_mac=cal.updated_mac)
     measured = MeasuredData(meas.frequencies_hz[order], meas.shapes[order], meas.sensor_ids,
                             meas.sensor_xy, meas.source)
     stamp = timestamp or datetime.now(UTC).isoformat(timespec="seconds")

@@ -95,3 +95,25 @@ def test_lanes_mirror_the_girders_and_model3_rolls_on_the_deck(model_dir):
                                rtol=1e-6)
     assert t.loc[1.2, "static_peak"] == pytest.approx(t.loc[-1.2, "static_peak"], rel=1e-6)
     assert t.loc[1.2, "static_peak"] > t.loc[0.0, "static_peak"]
+
+
+def test_fe_study_through_the_command_passes_the_work_budget(model_dir):
+    """``fe-update daf`` on an FE-bridge study (the budget reads the model file's spans,
+    relative to the study): exits 0 and report.xlsx gives the quasi-static limit (Fryba 1972:
+    DAF -> 1 as the speed parameter -> 0) on every girder within 0.3 %."""
+    import pandas as pd
+
+    from fe_update.cli import main
+
+    study = model_dir / "crawl.toml"
+    study.write_text(tomli_w.dumps({
+        "study": {"type": "response_statistics", "samples": 2, "seed": 4},
+        "bridge": {"type": "fe", "model": "coarse.toml", "modes": 12},
+        "vehicle": {**TRUCK, "speed_kmh": 2.0},
+        "road": {"profile": "smooth", "approach_m": 0.0}}))
+    out = model_dir / "crawl_out"
+    assert main(["daf", str(study), "--out", str(out), "--quiet"]) == 0
+    table = pd.read_excel(out / "report.xlsx", sheet_name="results", engine="openpyxl")
+    girders = [c for c in table.columns if c.startswith("daf_mean_")]
+    assert len(girders) == 4
+    np.testing.assert_allclose(table[girders].to_numpy(float), 1.0, atol=3e-3)
