@@ -17,6 +17,7 @@ from fe_update.daf.study_file import load_study
 from fe_update.errors import InputError
 from fe_update.finite import require_finite
 from fe_update.outputs import RunOutputs
+from fe_update.parallel import scheduler_address
 from fe_update.report.daf import write_report
 
 #: table columns that hold results (parameter columns may be empty for some rows)
@@ -34,6 +35,9 @@ def register(subparsers) -> None:
                    help="roughness samples per cell (overrides [study])")
     p.add_argument("--jobs", type=int, default=None,
                    help="worker processes for the grid cells (overrides [study].jobs)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler (tcp://host:8786) to run the cells on; default "
+                   "$FE_UPDATE_SCHEDULER, else this machine")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -48,10 +52,12 @@ def run(args) -> int:
     outputs = RunOutputs([args.study])
     outputs.folder(args.out)  # checked and locked before any work
     study = load_study(args.study, seed=args.seed, samples=args.samples, jobs=args.jobs)
-    require(study_estimate(study, n_cells(study), str(args.study)))  # refused before the first cell
+    # refused before the first cell
+    require(study_estimate(study, n_cells(study), str(args.study), Path(args.study).parent))
     progress = TerminalProgress(quiet=args.quiet)
     with about(args.study):
-        result = run_study(study, progress=progress)
+        result = run_study(study, progress=progress, base_dir=Path(args.study).parent,
+                           scheduler=scheduler_address(args.scheduler))
     progress.close()
     results = [c for c in RESULT_COLUMNS if c in result.table.columns]
     require_finite(f"{args.study}: the study", "a cell's passages did not stay finite; check the "

@@ -14,11 +14,14 @@ bound 2.3–4.9 times the peak (``tests/hostile/test_budget.py``).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from fe_update.budget import Estimate
 from fe_update.conventions import kmh_to_m_s
 from fe_update.daf.study_file import DEFAULT_SPEED_KMH, StudyFile
 from fe_update.scenario import build_vehicle
 from fe_update.scenario.budget import BASE_BYTES, passage_estimate
+from fe_update.scenario.build import bridge_model
 
 #: extra stations of a cell that keeps its response (L/4, L/2, 3L/4)
 KEPT_STATIONS = 3
@@ -34,8 +37,16 @@ def _speeds_m_s(study: StudyFile) -> list[float]:
     return [kmh_to_m_s(s) for s in speeds]
 
 
-def _spans_m(study: StudyFile) -> list[float]:
+def _spans_m(study: StudyFile, base_dir: Path) -> list[float]:
+    """Spans a cell may have (m); an FE bridge's are its model file's."""
+    if study.bridge.is_fe:
+        return list(bridge_model(study.bridge, base_dir).geometry.spans_m)
     return list(study.grid.spans_m or []) + [study.bridge.span_m]
+
+
+def _length_m(study: StudyFile, spans: list[float]) -> float:
+    """Longest bridge a cell may have (m): an FE bridge is continuous over its spans."""
+    return float(sum(spans)) if study.bridge.is_fe else max(spans)
 
 
 def _vehicle_size(study: StudyFile) -> tuple[float, int]:
@@ -66,13 +77,16 @@ def steps_per_passage(study: StudyFile, length_m: float, vehicle_length_m: float
     return distance * rate + 2
 
 
-def study_estimate(study: StudyFile, n_cells: int, source: str = "study") -> Estimate:
-    """Memory and steps of ``study`` (read from ``source``) with ``n_cells`` cells."""
+def study_estimate(study: StudyFile, n_cells: int, source: str = "study",
+                   base_dir: Path = Path(".")) -> Estimate:
+    """Memory and steps of ``study`` (read from ``source``; an FE bridge's model path is
+    relative to ``base_dir``) with ``n_cells`` cells."""
     s = study.study
-    length = max(_spans_m(study))
+    spans = _spans_m(study, base_dir)
+    length = _length_m(study, spans)
     vehicle_length, n_wheels = _vehicle_size(study)
     n_steps = steps_per_passage(study, length, vehicle_length, min(_speeds_m_s(study)),
-                                min(_spans_m(study)))
+                                min(spans))
     n_stations = (s.span_stations if s.daf_over == "span" else 1) + KEPT_STATIONS
     n_modes = max(list(study.grid.bridge_modes or []) + [study.bridge.modes])
     cell = passage_estimate(
