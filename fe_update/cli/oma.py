@@ -99,10 +99,28 @@ def _print_guide(result, guide) -> None:
                   f"{row['reason']}")
 
 
+def _fe_guide(args, wb):
+    """(FE modes, FE shapes at the sensors, FE guide) of ``--model``, or three Nones."""
+    from fe_update.cli import about
+    from fe_update.cli.checks import check_sensors_on_deck
+    from fe_update.model import load_model
+    from fe_update.oma.guided import fe_guide
+
+    if not args.model:
+        return None, None, None
+    check_sensors_on_deck(wb.path, wb.sensors, load_model(args.model), args.model)
+    n_fe = max(MIN_FE_MODES, FE_MODES_PER_MODE * (args.modes or 0))
+    with about(args.model):
+        fe, fe_shapes = _fe_modes(args.model, wb.sensors, n_fe)
+    # a logger's anti-alias filter leaves nothing above ~0.4 fs to identify
+    guide = fe_guide(fe.bridge.model, wb.sensor_xy, n_modes=fe.n_modes,
+                     max_hz=ANTIALIAS_FRACTION * wb.test_info.sampling_rate_hz)
+    return fe, fe_shapes, guide
+
+
 def run(args: argparse.Namespace) -> int:
     from fe_update.cli import about
-    from fe_update.cli.checks import check_ambient_signal, check_sensors_on_deck
-    from fe_update.model import load_model
+    from fe_update.cli.checks import check_ambient_signal
     from fe_update.oma.identify import identify_modes, lowest_modes
     from fe_update.oma.pairing import pair_modes
     from fe_update.outputs import RunOutputs
@@ -120,19 +138,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"{args.workbook}: sheet 'ambient' is missing; 'oma' needs an ambient "
                          "record")
     check_ambient_signal(wb)
-    fe = fe_shapes = None
-    if args.model:
-        check_sensors_on_deck(wb.path, wb.sensors, load_model(args.model), args.model)
-        n_fe = max(MIN_FE_MODES, FE_MODES_PER_MODE * (args.modes or 0))
-        with about(args.model):
-            fe, fe_shapes = _fe_modes(args.model, wb.sensors, n_fe)
-    guide = None
-    if fe is not None:
-        from fe_update.oma.guided import fe_guide
-
-        # a logger's anti-alias filter leaves nothing above ~0.4 fs to identify
-        guide = fe_guide(fe.bridge.model, wb.sensor_xy, n_modes=fe.n_modes,
-                         max_hz=ANTIALIAS_FRACTION * wb.test_info.sampling_rate_hz)
+    fe, fe_shapes, guide = _fe_guide(args, wb)
     with about(ambient=args.workbook):
         result = identify_modes(
             wb.ambient, guide_frequencies_hz=None if guide is None else guide.frequencies_hz,

@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 import pandas as pd
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
 from fe_update.identify.identification import (
     IdentifyOptions,
@@ -29,7 +29,9 @@ from fe_update.identify.identification import (
 )
 from fe_update.identify.synthetic import simulate_run_record
 from fe_update.identify.vehicle_params import nominal_vehicle
-from fe_update.vbi import beam_bridge, build_road, iso8608_profiles
+from fe_update.scenario import BridgeSpec, build_bridge
+from fe_update.validation import StrictModel
+from fe_update.vbi import build_road, iso8608_profiles
 
 #: true / nominal factors of the simulated truck
 TRUE_FACTORS = {"front_sprung_mass_kg": 1.08, "rear_sprung_mass_kg": 0.93,
@@ -37,16 +39,16 @@ TRUE_FACTORS = {"front_sprung_mass_kg": 1.08, "rear_sprung_mass_kg": 0.93,
                 "front_suspension_damping_Ns_m": 0.90, "rear_suspension_damping_Ns_m": 1.15}
 
 
-class StudyCase(BaseModel):
-    """Base case of the studies (SI units; the bridge is an SS Euler-Bernoulli beam)."""
+#: the 25 m simply supported beam of the identification tests
+BASE_BRIDGE = BridgeSpec(span_m=25.0, EI_Nm2=3.3292e10, mass_kg_m=9212.0, modes=4,
+                         damping_ratio=0.02)
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
-    span_m: float = Field(default=25.0, gt=0)
-    EI_Nm2: float = Field(default=3.3292e10, gt=0)
-    mass_kg_m: float = Field(default=9212.0, gt=0)
-    n_modes: int = Field(default=4, ge=1, le=30)
-    damping_ratio: float = Field(default=0.02, ge=0, lt=1)
+class StudyCase(StrictModel):
+    """Base case of the studies (SI units; the bridge is a scenario ``[bridge]`` spec, by
+    default an SS Euler-Bernoulli beam, built by :func:`fe_update.scenario.build_bridge`)."""
+
+    bridge: BridgeSpec = BASE_BRIDGE
     speed_kmh: float = Field(default=60.0, gt=0)
     fs_hz: float = Field(default=200.0, gt=0)
     roughness_class: str = "B"
@@ -67,17 +69,17 @@ def run_case(case: StudyCase) -> dict:
     Returns a dict: ``<parameter>_err_pct``, ``<parameter>_cov_pct`` (posterior std / mean),
     ``mean_abs_err_pct``, ``max_abs_err_pct``, ``runtime_s``.
     """
-    bridge = beam_bridge(case.span_m, case.EI_Nm2, case.mass_kg_m, case.n_modes,
-                         case.damping_ratio)
+    bridge = build_bridge(case.bridge)
+    span_m = sum(case.bridge.spans)
     nominal = nominal_vehicle(1, case.axle_spacing_m, case.track_width_m,
                               case.front_axle_load_kN, case.rear_axle_load_kN)
     truth = {k: nominal[k] * f for k, f in TRUE_FACTORS.items()}
     true_vehicle = dict(nominal, **truth)
-    x = np.arange(-50.0, case.span_m + 60.0, 0.05)
+    x = np.arange(-50.0, span_m + 60.0, 0.05)
     g = np.random.default_rng(case.seed)
     road = build_road(x, None, iso8608_profiles(x, case.roughness_class, g, 1,
                                                 band=(0.05, 2.0)), None, 1)
-    sensors = np.array([[case.sensor_fraction * case.span_m, 0.0]])
+    sensors = np.array([[case.sensor_fraction * span_m, 0.0]])
     t, acc = simulate_run_record(bridge, dict(type="model1", **true_vehicle), case.speed_kmh,
                                  0.0, 1, sensors, case.fs_hz, case.noise_ratio,
                                  np.random.default_rng(case.seed + 1), 0.5, road=road)
