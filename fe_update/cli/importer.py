@@ -26,10 +26,13 @@ def register(subparsers) -> None:
     p.add_argument("--bridge", default="", help="test_info bridge name")
     p.add_argument("--date", default="", help="test_info date")
     p.add_argument("--force", action="store_true", help="overwrite OUT.xlsx if it exists")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress lines (stage names, elapsed time and ETA on stderr)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from fe_update.cli.progress import TerminalProgress
     from fe_update.workbook import write_workbook
     from fe_update.workbook.importer import import_workbook
 
@@ -41,9 +44,12 @@ def run(args: argparse.Namespace) -> int:
     if not out.parent.is_dir():
         raise InputError(f"{out}: folder {str(out.parent)!r} does not exist")
     refs = tuple(s.strip() for s in args.references.split(",") if s.strip())
+    progress = TerminalProgress(quiet=args.quiet)
     wb = import_workbook(args.data, args.channels, references=refs, resample_hz=args.resample,
-                         bridge=args.bridge, date=args.date)
+                         bridge=args.bridge, date=args.date, progress=progress)
+    progress.stage(f"writing {out.name}")
     write_workbook(out, wb)
+    progress.close()
     what = "ambient record" if wb.ambient is not None else f"{len(wb.setups)} setups"
     n = wb.ambient.n_samples if wb.ambient is not None else sum(
         s.record.n_samples for s in wb.setups)

@@ -32,6 +32,7 @@ import numpy as np
 
 from fe_update.conventions import STANDARD_GRAVITY_M_S2
 from fe_update.errors import InputError
+from fe_update.progress import NO_PROGRESS
 from fe_update.workbook import schema as S
 
 UNITS = {"g": STANDARD_GRAVITY_M_S2, "m/s2": 1.0, "m/s^2": 1.0, "m/s²": 1.0}
@@ -296,12 +297,14 @@ def _sensors(table_path, rows) -> tuple[S.Sensor, ...]:
 
 
 def import_workbook(data_paths, channel_table, *, references=(), resample_hz=None,
-                    bridge: str = "", date: str = "") -> S.FieldWorkbook:
+                    bridge: str = "", date: str = "", progress=None) -> S.FieldWorkbook:
     """Build a field workbook (not written) from logger files and a channel table.
 
     One data file: sheet ``ambient``. Several: a multi-setup test (``setups``), one setup per
-    file named after it, with ``references`` the sensor ids that stayed put.
+    file named after it, with ``references`` the sensor ids that stayed put. ``progress``
+    (:class:`fe_update.progress.Progress`, optional) hears one unit per file read.
     """
+    progress = progress or NO_PROGRESS
     data_paths = [Path(p) for p in data_paths]
     rows = read_channel_table(channel_table)
     if resample_hz is not None and not (resample_hz > 0 and math.isfinite(resample_hz)):
@@ -312,11 +315,13 @@ def import_workbook(data_paths, channel_table, *, references=(), resample_hz=Non
             raise _map_error(channel_table, r.row, "file", f"{r.file!r} is not one of the data "
                              f"files given ({', '.join(p.name for p in data_paths)})")
     records = []
+    progress.stage("reading the logger files", total=len(data_paths))
     for k, path in enumerate(data_paths):
         mine = [r for r in rows if not r.file or r.file.lower() == path.name.lower()]
         sheet = S.SHEET_AMBIENT if len(data_paths) == 1 else f"setup_{k + 1}"
         records.append(_file_record(path, channel_table, mine, read_data_file(path), sheet,
                                     resample_hz))
+        progress.advance()
     fs = {round(rec.sampling_rate_hz, 9) for rec in records}
     if len(fs) > 1:
         raise InputError(f"{', '.join(map(str, data_paths))}: the files are sampled at "

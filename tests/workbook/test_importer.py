@@ -148,8 +148,9 @@ def test_bad_channel_table_is_one_line_naming_row_and_column(tmp_path, rows, fra
 
 
 def test_cli_writes_the_workbook_and_reports_bad_input_in_one_line(tmp_path):
-    """``fe-update import``: exit 0 and a readable workbook; a missing time column is one
-    line on stderr with exit code 2 and no file."""
+    """``fe-update import``: exit 0, a readable workbook and the stage names on stderr; a
+    missing time column is one line on stderr (``--quiet``: nothing else) with exit code 2
+    and no file."""
     data = write_uff(tmp_path / "rec.uff")
     out = tmp_path / "wb.xlsx"
     cmd = [sys.executable, "-m", "fe_update", "import", str(out), str(data),
@@ -158,12 +159,15 @@ def test_cli_writes_the_workbook_and_reports_bad_input_in_one_line(tmp_path):
     assert res.returncode == 0, res.stderr
     np.testing.assert_allclose(read_workbook(out).ambient.data, _expected(), rtol=1e-6,
                                atol=1e-12)
+    # in a pipe the stages are log lines with the elapsed time ([m:ss] name)
+    stages = [line.split("] ", 1)[1] for line in res.stderr.splitlines()]
+    assert stages[0].startswith("reading the logger files") and "writing wb.xlsx ..." in stages
     bad = tmp_path / "bad.csv"
     bad.write_text("t,A1\n0,1\n")
     out2 = tmp_path / "wb2.xlsx"
     res = subprocess.run([sys.executable, "-m", "fe_update", "import", str(out2), str(bad),
-                          "--channels", str(_map(tmp_path))], capture_output=True, text=True,
-                         check=False, timeout=120)
+                          "--channels", str(_map(tmp_path)), "--quiet"], capture_output=True,
+                         text=True, check=False, timeout=120)
     assert res.returncode == 2
     assert len(res.stderr.strip().splitlines()) == 1 and "bad.csv" in res.stderr
     assert not out2.exists()
