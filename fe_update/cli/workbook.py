@@ -67,6 +67,12 @@ def summary(wb: FieldWorkbook) -> str:
     ]
     if wb.ambient is not None:
         lines.append(f"ambient: {wb.ambient.n_samples} samples, {wb.ambient.duration_s:g} s")
+    if wb.setups:
+        lines.append(f"setups: {len(wb.setups)} (references {', '.join(wb.setups[0].reference_ids)})")
+    for st in wb.setups or ():
+        roving = [s for s in st.record.sensor_ids if s not in st.reference_ids]
+        lines.append(f"  {st.setup_id}: sheet {st.record.sheet!r}, {st.record.n_samples} samples, "
+                     f"{st.record.duration_s:g} s, roving {', '.join(roving)}")
     if wb.modes is not None:
         freqs = ", ".join(f"{f:.3g}" for f in wb.modes.frequencies_hz)
         lines.append(f"modes: {wb.modes.frequencies_hz.size} ({freqs} Hz)")

@@ -72,6 +72,22 @@ def test_workbook_round_trip_of_setups(multisetup):
         assert len(st.record.sensor_ids) == 12
 
 
+def test_check_workbook_lists_the_setups(multisetup, capsys):
+    """``fe-update check-workbook`` names each setup with its sheet, length and roving
+    sensors (the fixture's: 8 roving sensors per setup, 300 s at 100 Hz)."""
+    from fe_update.cli import main
+
+    _, _, _, book, _ = multisetup
+    assert main(["check-workbook", str(book)]) == 0
+    out = capsys.readouterr().out
+    assert "setups: 3 (references R1, R2, R3, R4)" in out
+    for k in (1, 2, 3):
+        roving = ", ".join(f"S{k}-{i}" for i in range(8))
+        n = int(DURATION_S * 100)
+        assert (f"  S{k}: sheet 'setup_{k}', {n} samples, {(n - 1) / 100:g} s, "
+                f"roving {roving}") in out
+
+
 def test_merged_shapes_and_frequencies_against_truth(multisetup):
     """Reference: the true fine-mesh modes at the 28 sensors. Each visible true mode below
     20 Hz is found (frequency within 1 %, merged shape MAC > 0.9 over all 28 sensors: the
