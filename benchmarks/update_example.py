@@ -80,6 +80,15 @@ def time_reports(res) -> tuple[float, float]:
     return time.perf_counter() - t0, _cpu_with_children() - c0
 
 
+def _for_reference(res):
+    """``res`` without the fields added after ``REFERENCE_COMMIT`` (the mode choice and the
+    advice of issue 12): their classes do not exist in that tree, and its writer never reads
+    them."""
+    from dataclasses import replace
+
+    return replace(res, mode_choice=None, advice=None)
+
+
 def time_reference_reports(res) -> tuple[float, float] | None:
     """Wall and CPU seconds of the reports written by ``REFERENCE_COMMIT``'s sources (None
     when that commit or git is not available)."""
@@ -92,7 +101,7 @@ def time_reference_reports(res) -> tuple[float, float] | None:
             return None
         with tarfile.open(archive) as tar:
             tar.extractall(tmp / "src", filter="data")
-        (tmp / "res.pkl").write_bytes(pickle.dumps(res))
+        (tmp / "res.pkl").write_bytes(pickle.dumps(_for_reference(res)))
         env = dict(os.environ, PYTHONPATH=str(tmp / "src"), MPLBACKEND="Agg")
         out = subprocess.run([sys.executable, "-c", _REFERENCE_RUN, str(tmp / "res.pkl")],
                              cwd=tmp, env=env, capture_output=True, text=True, check=False)
