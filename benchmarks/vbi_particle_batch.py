@@ -82,6 +82,36 @@ def main(n_particles: int = 2000) -> None:
           f"speed-up {t_ref / t_fast:5.1f}x wall, {c_ref / c_fast:5.1f}x CPU")
     print(f"  N steps n^2 = {flops:.2e} flops (~{flops / 25e9:.2f} s at 25 GFlop/s)")
     print(f"  max |ours - step loop| / max |step loop| = {err:.2e}")
+    run_up(bridge, vehicles, road, sensors)
+
+
+def run_up(bridge, vehicles, road, sensors, approach_m: float = 30.0) -> None:
+    """The same batch with the identification's 30 m run-up before the entrance: the
+    run-up levels advanced as the vehicles alone (ours) against the block loop over every
+    level (the same code with that shortcut off), and the step loop, in the same run."""
+    from fe_update.vbi import particles
+
+    st = VBIStepper(bridge, vehicles, road, 60.0 / 3.6, -1.5, 1, 1.0 / (FS * SUBSTEPS),
+                    sensors, approach_m)
+    fast, t_fast, c_fast = timed(lambda: ParticleBatch(st.system).accelerations(SUBSTEPS))
+    keep = particles._run_up_levels
+    particles._run_up_levels = lambda phi, xi: 0
+    try:
+        full, t_full, c_full = timed(lambda: ParticleBatch(st.system).accelerations(SUBSTEPS))
+    finally:
+        particles._run_up_levels = keep
+    ref, t_ref, c_ref = timed(
+        lambda: st.simulate(record_vehicle=False, method="steps").acc_m_s2[:, ::SUBSTEPS], 1)
+    on = int(np.argmax(np.any(st.system.passage.phi != 0, axis=(1, 2))))
+    err = max(np.max(np.abs(fast - ref)), np.max(np.abs(full - ref))) / np.max(np.abs(ref))
+    print(f"with a {approach_m:g} m run-up ({on} of {st.n_steps} steps before the entrance), "
+          f"record samples only:")
+    print(f"  particle batch, run-up as vehicles alone (ours): {t_fast:6.2f} s wall, "
+          f"{c_fast:6.2f} s CPU")
+    print(f"  particle batch, block loop over every level:      {t_full:6.2f} s wall, "
+          f"{c_full:6.2f} s CPU   speed-up {c_full / c_fast:4.2f}x CPU")
+    print(f"  step loop (reference):                            {t_ref:6.2f} s wall, "
+          f"{c_ref:6.2f} s CPU; max difference / max |step loop| = {err:.2e}")
 
 
 if __name__ == "__main__":

@@ -293,7 +293,11 @@ class ParticleBatch(Integrator):
         acc[levels == 0] = 0.0  # static equilibrium: q'' = 0
         k = np.ascontiguousarray(s.wheels.k_c.T)
         road = np.ascontiguousarray(np.moveaxis(p.road_r, 0, -1))  # (n_steps, nw, n_road)
-        for k0 in range(0, p.n_steps - 1, BLOCK):
+        start = _run_up_levels(p.phi, state["xi"])
+        if start:
+            _vehicles_alone(state, modes, k, road[1 : start + 1])
+            acc[(levels >= 1) & (levels <= start)] = 0.0  # the bridge is still at rest
+        for k0 in range(start, p.n_steps - 1, BLOCK):
             ks = np.arange(k0 + 1, min(k0 + 1 + BLOCK, p.n_steps))
             want = (levels >= ks[0]) & (levels <= ks[-1])
             bridge = _block_bridge(kern, p.phi[ks], p.station_phi, levels[want] - k0)
@@ -315,6 +319,41 @@ def _initial(system: CoupledSystem, modes: VehicleModes, kern: BridgeKernels) ->
     g0 = system.vehicle.contact_k_N_m * (y0 - system.passage.road_r[:, 0])
     zh = modes.mu * zeta + np.einsum("biw,bw->bi", modes.beta, g0)
     return {"xi": np.stack([xi.real, xi.imag]), "blocks": modes.blocks_of(zh)}
+
+
+def _run_up_levels(phi: np.ndarray, xi: np.ndarray) -> int:
+    """The last level R of the run-up: levels 0..R have every wheel off the deck (phi = 0,
+    n_steps x n_wheels x n_modes) and the bridge starts at rest (xi = 0); 0 when none."""
+    if np.any(xi):
+        return 0
+    on = np.any(phi != 0, axis=(1, 2))
+    if on[0]:
+        return 0
+    return int(np.argmax(on)) - 1 if on.any() else phi.shape[0] - 1
+
+
+def _vehicles_alone(state: dict, modes: VehicleModes, k, r, chunk: int = 128) -> None:
+    """Advance the vehicles over run-up levels (r (R, nw, n_road) road under the wheels).
+
+    With no wheel on the deck (phi = 0, S = 0, H = 0) :func:`_advance` reduces to the
+    vehicles' own recurrence P <- R P + B2 g with g = -k r, and the contact forces feed
+    nothing back (their columns of M vanish with phi); no output is wanted there. So the
+    state after a chunk of L levels is formed at once, P_L = R^L P_0 + sum_s R^(L-1-s)
+    B2 g_s, from the block powers R^0..R^chunk (|mu| <= 1: a damped vehicle's powers stay
+    bounded)."""
+    P = state["blocks"]
+    steps = min(chunk, r.shape[0])
+    powers = np.empty((steps + 1,) + modes.R.shape)  # (steps + 1, 2, 2, nv, n_b)
+    powers[0] = np.eye(2)[:, :, None, None]
+    for t in range(steps):
+        powers[t + 1] = np.einsum("cdib,deib->ceib", modes.R, powers[t])
+    for c0 in range(0, r.shape[0], steps):
+        g = -k[None] * r[c0 : c0 + steps]  # (L, nw, n_b)
+        inputs = np.einsum("ciwb,lwb->lcib", modes.B2, g)
+        n = inputs.shape[0]
+        P = (np.einsum("cdib,dib->cib", powers[n], P)
+             + np.einsum("lcdib,ldib->cib", powers[n - 1 :: -1], inputs))
+    state["blocks"] = P
 
 
 def _advance(state: dict, modes: VehicleModes, bridge, S, k, r, n_st: int) -> np.ndarray:
