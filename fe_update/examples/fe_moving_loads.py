@@ -1,0 +1,148 @@
+"""The bridge of the independent test-data generator: the full sparse FE model under moving
+wheel loads, integrated directly (no modal truncation: every mode the mesh has).
+
+``M u'' + C u' + K u = f(t)`` with the reduced beam-shell matrices of
+:func:`fe_update.fe.bridge.build_bridge` (z up), Rayleigh damping ``C = alpha M + beta K``
+(ratio zeta at two stated frequencies; Chopra 2012, eq. 11.4.9) and the wheel loads spread on
+the deck by the shell's bilinear interpolation. Newmark average acceleration (gamma = 1/2,
+beta = 1/4; Newmark 1959) with one sparse LU factorisation of
+``K + a0 M + a1 C`` (SuperLU, symmetric mode) for the whole passage; each step costs one
+pair of triangular solves. The loads are prescribed per step (the truck is integrated
+separately, :mod:`fe_update.examples.truck_ode`, and coupled by waveform relaxation in
+:mod:`fe_update.examples.independent_runs`).
+
+Tyre contact patch: each contact point's force is spread over ``patch_points`` points along
+x (weights of a raised-cosine window over ``patch_length_m``), which also averages the deck
+displacement (and, in the caller, the road) the tyre feels. A patch point off the deck
+carries its share of the load to the ground (no bridge load, no deck displacement).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse.linalg as sla
+
+from fe_update.fe.bridge import BridgeFE
+from fe_update.model import BridgeModel
+from fe_update.model.io import parse_model
+
+#: Newmark average acceleration (trapezoidal rule)
+GAMMA, BETA = 0.5, 0.25
+
+
+def refined_model(model: BridgeModel, factor: int = 2) -> BridgeModel:
+    """The model with ``elements_per_span`` and ``elements_per_girder_bay`` multiplied by
+    ``factor`` (a mesh ``factor`` times finer in both deck directions)."""
+    data = model.model_dump()
+    data["mesh"]["elements_per_span"] *= factor
+    data["mesh"]["elements_per_girder_bay"] *= factor
+    return parse_model(data, f"model {model.name!r} refined x{factor}")
+
+
+def rayleigh_coefficients(zeta: float, f1_hz: float, f2_hz: float) -> tuple[float, float]:
+    """(alpha 1/s, beta s) of ``C = alpha M + beta K`` with damping ratio zeta at f1 and f2."""
+    w1, w2 = 2 * np.pi * f1_hz, 2 * np.pi * f2_hz
+    return 2 * zeta * w1 * w2 / (w1 + w2), 2 * zeta / (w1 + w2)
+
+
+def patch_weights(patch_length_m: float, patch_points: int) -> tuple[np.ndarray, np.ndarray]:
+    """Offsets (n,) m along x and weights (n,) (sum 1) of a tyre patch: a raised cosine
+    window over the patch length (one point of weight 1 when the length is 0)."""
+    if patch_points <= 1 or patch_length_m <= 0:
+        return np.zeros(1), np.ones(1)
+    s = np.linspace(-0.5, 0.5, patch_points + 2)[1:-1]
+    w = 1.0 + np.cos(2 * np.pi * s)
+    return s * patch_length_m, w / w.sum()
+
+
+@dataclass(frozen=True)
+class WheelStencil:
+    """Where each wheel's load goes at every step: idx (n_steps, n_w, m) reduced DOF indices
+    (uz of deck nodes) and coef (n_steps, n_w, m) weights (bilinear x contact point x patch;
+    a wheel's coefficients sum to the fraction of it on the deck). The wheel's load f_w puts
+    ``-coef f_w`` on the DOFs (down), and its deck displacement (up +) is ``sum coef u``."""
+
+    idx: np.ndarray
+    coef: np.ndarray
+
+    def load(self, k: int, forces: np.ndarray, n_dof: int) -> np.ndarray:
+        """Load vector (n_dof,) N of the wheel forces (n_w,) at step k."""
+        f = np.zeros(n_dof)
+        np.add.at(f, self.idx[k].ravel(), -(self.coef[k] * forces[:, None]).ravel())
+        return f
+
+    def deck(self, k: int, u: np.ndarray) -> np.ndarray:
+        """Deck displacement under each wheel (n_w,) m, up +, at step k."""
+        return np.sum(self.coef[k] * u[self.idx[k]], axis=1)
+
+
+def wheel_stencil(fe: BridgeFE, points_x: np.ndarray, points_y: np.ndarray,
+                  patch_length_m: float, patch_points: int) -> WheelStencil:
+    """Stencil of contact points at x (n_steps, n_w, n_p) and y (n_w, n_p) m, each point
+    carrying 1/n_p of its wheel; see :func:`patch_weights`."""
+    offs, pw = patch_weights(patch_length_m, patch_points)
+    ns, nw, npt = points_x.shape
+    x = points_x[..., None] + offs  # (ns, nw, npt, n_patch)
+    y = np.broadcast_to(points_y[None, :, :, None], x.shape)
+    w = np.broadcast_to(pw / npt, x.shape)
+    xs, ys = fe.mesh.x_stations, fe.mesh.y_stations
+    on = (x >= xs[0]) & (x <= xs[-1]) & (y >= ys[0]) & (y <= ys[-1])
+    idx = np.zeros(x.shape + (4,), dtype=np.int64)
+    coef = np.zeros(x.shape + (4,))
+    if np.any(on):
+        N = fe.vertical_interpolation(np.column_stack([x[on], y[on]])).tocsr()
+        N.sort_indices()
+        counts = np.diff(N.indptr)
+        if not np.all(counts == 4):
+            raise RuntimeError("deck interpolation: expected 4 nodes per point")
+        idx[on] = N.indices.reshape(-1, 4)
+        coef[on] = N.data.reshape(-1, 4) * w[on][:, None]
+    return WheelStencil(idx.reshape(ns, nw, -1), coef.reshape(ns, nw, -1))
+
+
+class MovingLoadNewmark:
+    """Newmark average acceleration of the FE bridge with prescribed wheel forces.
+
+    fe : BridgeFE; rayleigh : (alpha, beta); dt_s : time step; sensors_xy (n_s, 2) m.
+    ``run(stencil, forces)`` integrates from rest (u = u' = u'' = 0, zero load before the
+    first step) and returns the sensor accelerations and displacements (n_steps, n_s)
+    (z up) and the deck displacement under each wheel (n_steps, n_w) m, up +.
+    """
+
+    def __init__(self, fe: BridgeFE, rayleigh: tuple[float, float], dt_s: float, sensors_xy):
+        self.fe, self.dt = fe, float(dt_s)
+        self.alpha, self.beta = rayleigh
+        dt = self.dt
+        self.a0, self.a1 = 1 / (BETA * dt**2), GAMMA / (BETA * dt)
+        self.a2, self.a3 = 1 / (BETA * dt), 1 / (2 * BETA) - 1
+        self.a4 = GAMMA / BETA - 1
+        self.K, self.M = fe.K.tocsr(), fe.M.tocsr()
+        keff = (self.K * (1 + self.a1 * self.beta)
+                + self.M * (self.a0 + self.a1 * self.alpha)).tocsc()
+        # K_eff is symmetric positive definite: SuperLU's symmetric mode with a minimum-degree
+        # ordering of A^T + A (as fe_update.fe.modal) has half the fill of COLAMD here
+        self.lu = sla.splu(keff, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                           options={"SymmetricMode": True})
+        self.N_s = fe.vertical_interpolation(np.asarray(sensors_xy, float)).tocsr()
+
+    def run(self, stencil: WheelStencil, forces: np.ndarray):
+        """forces (n_steps, n_w) N compression +; see the class docstring."""
+        n, ns = self.fe.n_dof, forces.shape[0]
+        u, v, a = np.zeros(n), np.zeros(n), np.zeros(n)
+        acc = np.zeros((ns, self.N_s.shape[0]))
+        disp = np.zeros_like(acc)
+        deck = np.zeros(forces.shape)
+        for k in range(1, ns):
+            x_m = self.a0 * u + self.a2 * v + self.a3 * a
+            x_c = self.a1 * u + self.a4 * v
+            rhs = (stencil.load(k, forces[k], n) + self.M @ (x_m + self.alpha * x_c)
+                   + self.beta * (self.K @ x_c))
+            u_new = self.lu.solve(rhs)
+            a_new = self.a0 * (u_new - u) - self.a2 * v - self.a3 * a
+            v = v + 0.5 * self.dt * (a + a_new)
+            u, a = u_new, a_new
+            acc[k], disp[k] = self.N_s @ a, self.N_s @ u
+            deck[k] = stencil.deck(k, u)
+        return acc, disp, deck
