@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from fe_update.examples import ExampleSpec, make_field_test
-from fe_update.examples.truck_runs import EXAMPLE_RUNS, make_truck_runs
+from fe_update.examples.independent_runs import EXAMPLE_RUNS, make_independent_runs
 from fe_update.model import load_model
 from fe_update.workbook import write_workbook
 
@@ -38,7 +38,7 @@ EXAMPLES = {
 def write_example(name: str, out_dir: Path = ROOT / "field_data") -> tuple[Path, Path]:
     spec = EXAMPLES[name]
     model = load_model(ROOT / "models" / f"{name}.toml")
-    maker = make_truck_runs if spec.runs else None
+    maker = make_independent_runs if spec.runs else None
     wb, truth = make_field_test(model, spec, run_maker=maker)
     out_dir.mkdir(parents=True, exist_ok=True)
     book = out_dir / f"{name}.xlsx"

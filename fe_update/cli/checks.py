@@ -62,43 +62,63 @@ def check_ambient_signal(workbook) -> None:
         raise InputError(f"{workbook.path}: sheet {workbook.ambient.sheet!r}: {problem}")
 
 
-def identify_estimate(workbook, run, options, length_m: float, n_modes: int):
+#: the default (smc) method: simulated passages per particle (tempering stages x moves,
+#: measured 25-45 on the example's runs) and the mode count assumed when the method chooses
+SMC_PASSES_PER_PARTICLE, SMC_ASSUMED_MODES = 50, 60
+
+
+def identify_estimate(workbook, run, options, length_m: float, n_modes: int | None):
     """Work of identifying the truck of ``run`` (:mod:`fe_update.budget`).
 
-    Steps: the annealed filter passes step every particle through the run's window at up to
-    16 (or ``--substeps``) Newmark steps per sample; the refinement's importance sampling
-    simulates every particle once more at ``refine_substeps``. Memory: one chunk of that
-    simulation (:class:`fe_update.identify.refine.RecordResiduals` runs 200 vehicles per
-    batched pass), the residuals of every particle (particles × samples × sensors, twice) and
+    Bootstrap: the annealed filter passes step every particle through the run's window at
+    up to 16 (or ``--substeps``) Newmark steps per sample; the refinement's importance
+    sampling simulates every particle once more at ``refine_substeps``. Memory: one chunk of
+    that simulation (:class:`fe_update.identify.refine.RecordResiduals` runs 200 vehicles per
+    batched pass), the residuals of every particle (particles x samples x sensors, twice) and
     the particle states. Measured: 520 MB peak for the example's run R1 with 2000 particles;
-    the estimate is 650 MB.
+    the estimate is 650 MB. Smc: about SMC_PASSES_PER_PARTICLE passages of every particle
+    at the chain's oversampling, in chunks of :class:`fe_update.identify.forward.
+    RecordForward`'s vehicles; ``n_modes`` None: SMC_ASSUMED_MODES.
     """
-    from dataclasses import fields
-
     from fe_update.budget import FLOAT, Estimate
     from fe_update.conventions import kmh_to_m_s
-    from fe_update.identify.refine import RecordResiduals
     from fe_update.scenario.budget import passage_estimate
     from fe_update.scenario.specs import RoadSpec
 
-    chunk = next(f.default for f in fields(RecordResiduals) if f.name == "chunk")
+    smc = options.method == "smc"
+    n_modes = n_modes or (SMC_ASSUMED_MODES if smc else 20)
     vehicle = workbook.vehicles.get(run.vehicle_id)
     vehicle_length = 0.0 if vehicle is None else vehicle.axle_spacing_m
     fs = run.record.sampling_rate_hz
     window_s = (length_m + vehicle_length) / kmh_to_m_s(run.speed_kmh) + options.free_vibration_s
     n_obs = min(run.record.n_samples, window_s * fs + 1)
-    n_particles, n_sensors = options.n_particles, len(workbook.sensors)
-    n_wheels = 4 if options.vehicle_model == 3 else 2
+    n_particles, n_sensors = options.particles, len(workbook.sensors)
+    substeps = (options.measurement.oversampling if smc
+                else options.substeps or 16)  # auto_substeps is at most 16
     one_chunk = passage_estimate(
-        f"{workbook.path}: identifying run {run.run_id!r}", n_batch=min(n_particles, chunk),
-        n_steps=n_obs * options.refine_substeps, n_wheels=n_wheels, n_modes=n_modes,
+        f"{workbook.path}: identifying run {run.run_id!r}",
+        n_batch=min(n_particles, _chunk(smc)),
+        n_steps=n_obs * (substeps if smc else options.refine_substeps),
+        n_wheels=4 if options.vehicle_model == 3 else 2, n_modes=n_modes,
         n_stations=n_sensors, road=RoadSpec(), length_m=length_m,
         vehicle_length_m=vehicle_length)
     memory = (one_chunk.memory_bytes + 2 * FLOAT * n_particles * n_obs * n_sensors
               + 20 * FLOAT * n_particles * (n_modes + 12))
-    substeps = options.substeps or 16  # auto_substeps is at most 16
-    steps = n_obs * n_particles * (substeps * len(options.anneal) + options.refine_substeps)
+    passes = (SMC_PASSES_PER_PARTICLE if smc
+              else substeps * len(options.anneal) + options.refine_substeps)
+    steps = n_obs * n_particles * passes * (substeps if smc else 1)
     return Estimate(what=(f"{workbook.path}: identifying run {run.run_id!r} ({n_particles:,} "
                           f"particles x {n_obs:,.0f} samples x {substeps} substeps)"),
                     memory_bytes=memory, steps=steps,
                     hint="use fewer --particles (or --substeps of fe-update identify)")
+
+
+def _chunk(smc: bool) -> int:
+    """Vehicles per batched pass of the method's whole-record simulations."""
+    from dataclasses import fields
+
+    from fe_update.identify.forward import RecordForward
+    from fe_update.identify.refine import RecordResiduals
+
+    cls = RecordForward if smc else RecordResiduals
+    return next(f.default for f in fields(cls) if f.name == "chunk")

@@ -1,7 +1,9 @@
 """``fe-update identify WORKBOOK.xlsx --model CALIBRATED.toml --out DIR``.
 
-Identifies the parameters of the truck of one workbook run from the bridge accelerations with a
-bootstrap particle filter over the calibrated FE bridge's modes. Uses the run's speed, lane,
+Identifies the parameters of the truck of one workbook run from the bridge accelerations over
+the calibrated FE bridge's modes: by default tempered SMC over the whole record with the
+Student-t error model (``--method smc``), or the thesis's bootstrap particle filter
+(``--method bootstrap``). Uses the run's speed, lane,
 direction and entry time, the ``vehicles`` row (static axle loads -> axle masses with
 g = 9.81 m/s2, axle spacing, track width) and the ``profile`` sheet (the deck profile under the
 wheels) where present. Writes plots, ``report.xlsx``, ``report.html`` and
@@ -32,9 +34,20 @@ def register(subparsers) -> None:
                    help="bridge model file (the calibrated one)")
     p.add_argument("--run", default=None, help="run_id (default: the first run)")
     p.add_argument("--vehicle-model", type=int, default=1, help="1, 2 or 3 (default 1)")
-    p.add_argument("--particles", type=int, default=2000, help="number of particles")
+    p.add_argument("--method", choices=("smc", "bootstrap"), default="smc",
+                   help="smc: tempered SMC over the whole record (default); bootstrap: the "
+                        "thesis's particle filter with Liu-West moves")
+    p.add_argument("--particles", type=int, default=None,
+                   help="number of particles (default 400 for smc, 1000 for bootstrap)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--modes", type=int, default=20, help="FE modes in the VBI (default 20)")
+    p.add_argument("--modes", type=int, default=None,
+                   help="FE modes in the VBI (default: smc every mode up to 1.5 x the "
+                        "record's cut-off; bootstrap 20)")
+    p.add_argument("--highpass-hz", type=float, default=None,
+                   help="analysis band of record and prediction, lower edge (default: the "
+                        "workbook's test_info highpass_hz, else none)")
+    p.add_argument("--lowpass-hz", type=float, default=None,
+                   help="analysis band, upper edge (default: test_info lowpass_hz, else none)")
     p.add_argument("--noise-ratio", type=float, default=0.05,
                    help="noise std as a fraction of the record RMS (default 0.05)")
     p.add_argument("--prior-width", type=float, default=0.5,
@@ -51,7 +64,19 @@ def register(subparsers) -> None:
 
 def _options(args):
     return identify_options(args.vehicle_model, args.particles, args.noise_ratio,
-                            args.prior_width, args.substeps)
+                            args.prior_width, args.substeps, args.method, args.highpass_hz,
+                            args.lowpass_hz)
+
+
+def identification_bridge(model, modes: int | None, method: str):
+    """The FE bridge the identification uses: the model itself (the smc method keeps every
+    mode up to its limit; the bootstrap 20) unless ``modes`` fixes the count."""
+    from fe_update.identify.identification import BOOTSTRAP_MODES
+    from fe_update.vbi.bridge import fe_bridge
+
+    if modes is None:
+        return model if method == "smc" else fe_bridge(model, BOOTSTRAP_MODES)
+    return fe_bridge(model, modes)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -60,11 +85,10 @@ def run(args: argparse.Namespace) -> int:
     from fe_update.cli.checks import check_runs_on_deck, check_sensors_on_deck, identify_estimate
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs
-    from fe_update.vbi.bridge import fe_bridge
     from fe_update.workbook import read_workbook
 
     options = _options(args)
-    if not 1 <= args.modes <= 200:
+    if args.modes is not None and not 1 <= args.modes <= 200:
         raise InputError(f"--modes = {args.modes}: expected 1..200")
     inputs = (args.workbook, args.model)
     outputs = RunOutputs(inputs)  # checked and locked before any work
@@ -77,10 +101,10 @@ def run(args: argparse.Namespace) -> int:
     check_runs_on_deck(wb, model, args.model, [run])
     require(identify_estimate(wb, run, options, model.geometry.total_length_m, args.modes))
     progress = TerminalProgress(quiet=args.quiet)  # after the inputs are known to be good
-    progress.stage(f"FE modes of the bridge ({args.modes})")
+    progress.stage(f"FE modes of the bridge ({args.modes or 'up to the record cut-off'})")
     with about(args.model):
-        bridge = fe_bridge(model, args.modes)
-    progress.stage(f"identifying the truck ({options.n_particles} particles, "
+        bridge = identification_bridge(model, args.modes, args.method)
+    progress.stage(f"identifying the truck ({options.method}, {options.particles} particles, "
                    f"Model-{options.vehicle_model})")
     res = identify_workbook_run(wb, bridge, args.run, options, seed=args.seed,
                                 profile_interpolation=args.profile_interpolation)
@@ -94,8 +118,10 @@ def run(args: argparse.Namespace) -> int:
     progress.close()
     out = args.out
     print(f"identified {len(res.names)} parameters of the truck of run {res.run_id} "
-          f"({options.n_particles} particles); report in {out}")
+          f"({options.method}, {options.particles} particles); report in {out}")
     for i, n in enumerate(res.names):
         print(f"  {n} ({res.aliases[i]}): {res.mean[i]:.5g} +- {res.std[i]:.3g} "
               f"[{res.ci95[0, i]:.5g}, {res.ci95[1, i]:.5g}]")
+    if res.diagnostics is not None:
+        print(res.diagnostics.verdict)
     return 0

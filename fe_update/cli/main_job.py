@@ -4,13 +4,18 @@
 2. calibrate the model against the measured modes (``modes`` sheet, or OMA of ``ambient``):
    CCD -> quadratic response surfaces -> GA -> FE check -> sequential RSM
    (:mod:`fe_update.updating`);
-3. on every truck run of the workbook, identify the truck's parameters with the particle
-   filter over the CALIBRATED bridge's modes (:mod:`fe_update.identify`), unless
-   ``--skip-identify``;
+3. on every truck run of the workbook, identify the truck's parameters over the CALIBRATED
+   bridge (:mod:`fe_update.identify`; default: tempered SMC over the whole record), unless
+   ``--skip-identify``; a run that cannot be identified does not stop the others;
 4. write everything into ``--out`` (default ``reports/<model name>/``) through a temporary
    folder renamed at the end: the updating outputs (``<name>.updated.toml``, ``report.xlsx``,
-   ``report.html``, ``figures/``) and ``identification/<run_id>/`` per run, plus
-   ``identification/summary.json``.
+   ``report.html``, ``figures/``) and ``identification/<run_id>/`` per run (for a failed run a
+   ``report.html`` and ``failure.json`` with the reason), plus ``identification/summary.json``
+   (every run: its parameters and fit, or ``status: failed`` with the reason).
+
+Exit codes: 0 everything done; 2 bad input (nothing written); 3 the calibration and every
+identifiable run were written but at least one run could not be identified (listed in the
+terminal, its folder and summary.json).
 """
 
 from __future__ import annotations
@@ -22,8 +27,8 @@ from pathlib import Path
 from fe_update.errors import InputError
 from fe_update.finite import require_finite
 
-#: FE modes used by the VBI forward model of the identification stage
-IDENTIFY_MODES = 20
+#: exit code when some truck runs could not be identified (everything else was written)
+EXIT_RUNS_FAILED = 3
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -38,8 +43,12 @@ def build_parser() -> argparse.ArgumentParser:
     g = parser.add_argument_group("truck identification (after updating)")
     g.add_argument("--skip-identify", action="store_true",
                    help="stop after model updating")
-    g.add_argument("--particles", type=int, default=1000,
-                   help="particles of the identification filter (default 1000)")
+    g.add_argument("--particles", type=int, default=None,
+                   help="particles of the identification (default 400 for smc, 1000 for "
+                        "bootstrap)")
+    g.add_argument("--method", choices=("smc", "bootstrap"), default="smc",
+                   help="identification method (default smc; bootstrap: the thesis's "
+                        "particle filter)")
     g.add_argument("--vehicle-model", type=int, default=1, choices=(1, 2, 3),
                    help="vehicle model identified (default 1: two lumped masses)")
     add_budget_arguments(parser)
@@ -56,26 +65,28 @@ def check_runs(workbook, model, args) -> None:
     if args.skip_identify or not workbook.runs:
         return
     check_runs_on_deck(workbook, model, args.model)
-    options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles)
+    options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles,
+                               method=args.method)
     for run in workbook.runs:
         require(identify_estimate(workbook, run, options, model.geometry.total_length_m,
-                                  IDENTIFY_MODES))
+                                  None))
 
 
-def identify_runs(workbook, model, args) -> list:
+def identify_runs(workbook, model, args) -> tuple[list, list]:
     """Identify the truck of every run of ``workbook`` over the calibrated ``model``
-    (:func:`fe_update.identify.workbook_runs.identify_all_runs`)."""
+    (:func:`fe_update.identify.workbook_runs.identify_all_runs`): (results, failures)."""
     from fe_update.cli import about
+    from fe_update.cli.identify import identification_bridge
     from fe_update.cli.progress import TerminalProgress
     from fe_update.identify.workbook_runs import identify_all_runs, identify_options
     from fe_update.parallel import scheduler_address
-    from fe_update.vbi.bridge import fe_bridge
 
-    with about(args.model):
-        bridge = fe_bridge(model, IDENTIFY_MODES)
-    options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles)
+    options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles,
+                               method=args.method)
     seed = 0 if args.seed is None else int(args.seed)
     progress = TerminalProgress(quiet=args.no_progress)
+    with about(args.model):
+        bridge = identification_bridge(model, None, args.method)
     scheduler = scheduler_address(args.scheduler)
     if scheduler:  # the runs' futures advance one bar
         return identify_all_runs(workbook, bridge, options, seed, progress, scheduler=scheduler)
@@ -85,60 +96,89 @@ def identify_runs(workbook, model, args) -> list:
     return results
 
 
-def identification_summary(results) -> dict:
-    """``{"runs": [{"run": ..., "vehicle_model": ..., "parameters": {...}}, ...]}``."""
-    return {"runs": [r.to_json() for r in results]}
+def finite_results(results, failures, workbook_path) -> tuple[list, list]:
+    """(results, failures) with every result whose mean, std or interval is not finite moved
+    to the failures (:func:`fe_update.finite.require_finite`'s reason)."""
+    from fe_update.cli.identify import IDENTIFY_DIVERGED
+    from fe_update.errors import ModelError
+    from fe_update.identify.workbook_runs import RunFailure
+
+    kept, failed = [], list(failures)
+    for r in results:
+        try:
+            require_finite(f"{workbook_path}: run {r.run_id}", IDENTIFY_DIVERGED, mean=r.mean,
+                           std=r.std, ci95=r.ci95)
+            kept.append(r)
+        except ModelError as exc:
+            failed.append(RunFailure(r.run_id, str(exc)))
+    return kept, failed
 
 
-def format_identification(results) -> str:
+def identification_summary(results, failures=()) -> dict:
+    """``{"runs": [...]}``: per identified run ``{"run", "vehicle_model", "parameters",
+    "status": "identified", "fit": {...}}``, per failed run ``{"run", "status": "failed",
+    "reason", "misfit_ratio"}``, in the workbook's order of runs as given."""
+    runs = [{**r.to_json(), "status": "identified", "fit": r.fit_json()} for r in results]
+    return {"runs": runs + [f.to_json() for f in failures],
+            "failed": [f.run_id for f in failures]}
+
+
+def format_identification(results, failures=()) -> str:
     lines = ["", "truck identification (posterior mean +- std, 95 % interval):"]
     for r in results:
         lines.append(f"run {r.run_id} (Model-{r.vehicle_model}):")
         for i, name in enumerate(r.names):
             lines.append(f"  {name:32s} {r.mean[i]:11.5g} +- {r.std[i]:9.3g}   "
                          f"[{r.ci95[0, i]:.5g}, {r.ci95[1, i]:.5g}]")
+        if r.diagnostics is not None:
+            lines.append(f"  {r.diagnostics.verdict}")
+    for f in failures:
+        lines.append(f"run {f.run_id}: NOT IDENTIFIED - {f.reason}")
     return "\n".join(lines)
 
 
-def write_all(update_result, identifications, out: Path, inputs=()) -> None:
+def write_all(update_result, identifications, out: Path, inputs=(), failures=()) -> None:
     """Write the updating and identification outputs into ``out`` atomically."""
     from fe_update.outputs import staged_folder
     from fe_update.report import write_update_outputs
-    from fe_update.report.identify import write_report
+    from fe_update.report.identify import write_failure, write_report
 
     with staged_folder(out, inputs) as tmp:
         write_update_outputs(update_result, tmp)
-        if identifications:
+        if identifications or failures:
             folder = tmp / "identification"
             folder.mkdir()
             for res in identifications:
                 write_report(res, folder / res.run_id)
+            for fail in failures:
+                write_failure(fail, folder / fail.run_id)
             (folder / "summary.json").write_text(
-                json.dumps(identification_summary(identifications), indent=2),
+                json.dumps(identification_summary(identifications, failures), indent=2),
                 encoding="utf-8")
 
 
 def run(args) -> int:
     from fe_update.cli.update import calibrate_from_args, format_summary, input_paths
 
-    if not 10 <= args.particles <= 200_000:
+    if args.particles is not None and not 10 <= args.particles <= 200_000:
         raise InputError(f"--particles: {args.particles} is invalid; expected 10..200000")
     res, workbook, out = calibrate_from_args(args, lambda wb, model: check_runs(wb, model, args))
     print(format_summary(res, getattr(args, "command_line", None)), flush=True)
-    identifications = []
+    identifications, failures = [], []
     if workbook.runs and not args.skip_identify:
-        from fe_update.cli.identify import IDENTIFY_DIVERGED
-
-        identifications = identify_runs(workbook, res.updated_model, args)
-        for r in identifications:
-            require_finite(f"{args.workbook}: run {r.run_id}", IDENTIFY_DIVERGED, mean=r.mean,
-                           std=r.std, ci95=r.ci95)
-        print(format_identification(identifications))
-    write_all(res, identifications, out, input_paths(args))
+        identifications, failures = identify_runs(workbook, res.updated_model, args)
+        identifications, failures = finite_results(identifications, failures, args.workbook)
+        print(format_identification(identifications, failures))
+    write_all(res, identifications, out, input_paths(args), failures)
     written = f"{res.initial_model.name}.updated.toml, report.xlsx, report.html, figures/"
-    if identifications:
+    if identifications or failures:
         written += ", identification/"
     print(f"\nwritten: {out}/ ({written})")
+    if failures:
+        print(f"{len(failures)} of {len(workbook.runs)} runs could not be identified "
+              f"({', '.join(f.run_id for f in failures)}); exit code {EXIT_RUNS_FAILED}",
+              flush=True)
+        return EXIT_RUNS_FAILED
     return 0
 
 

@@ -8,9 +8,9 @@ gives:
   anti-alias filter, noise): :mod:`fe_update.examples.ambient`, independent of the model the
   updating starts from;
 * the ``modes`` sheet: the modes a vertical sensor array can see, "identified elsewhere";
-* truck runs: passages of a true truck over a true road profile, simulated with the VBI
-  solver on the true bridge (:mod:`fe_update.identify.synthetic`), and the surveyed
-  ``profile`` sheet.
+* truck runs: passages of a true truck over a true road profile, by the independent chain of
+  :mod:`fe_update.examples.independent_runs` (direct FE integration of the fine mesh, the
+  truck by DOP853, a logger's FIR), and the surveyed ``profile`` sheet.
 
 Nothing here touches files: :func:`make_field_test` returns a
 :class:`~fe_update.workbook.FieldWorkbook` and a truth dictionary; ``tools/make_example_data.py``

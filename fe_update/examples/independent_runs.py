@@ -129,6 +129,15 @@ class RunSpec:
     entry_time_s: float = 2.0
 
 
+#: the shipped example's runs: two speeds and two lanes (the +y lane driven towards -x)
+EXAMPLE_RUNS = (
+    RunSpec("R1", 40.0, -1.75, +1),
+    RunSpec("R2", 40.0, +1.75, -1),
+    RunSpec("R3", 70.0, -1.75, +1),
+    RunSpec("R4", 70.0, +1.75, -1),
+)
+
+
 @dataclass(frozen=True)
 class TrueRoad:
     """x (n,) m uniform; left, right (n,) m elevations (up +) of the two wheel tracks."""
@@ -371,8 +380,6 @@ def make_independent_runs(true_model, sensors, spec, rng=None, runs=None,
     (its ``run_maker``). The chain draws from its own stream
     ``numpy.random.default_rng([seed, 2])`` (seed: ``spec.seed`` unless given), so the
     records do not depend on what else the field test draws; ``rng`` is not used."""
-    from fe_update.examples.truck_runs import EXAMPLE_RUNS
-
     runs = EXAMPLE_RUNS if runs is None else runs
     stream = np.random.default_rng([spec.seed if seed is None else seed, 2])
     length = float(sum(true_model.geometry.spans_m))

@@ -28,8 +28,8 @@ from fe_update.identify.vehicle_params import (
 )
 
 __all__ = ["IDENTIFIED", "RECORD_SIGN", "TRUCK_DEFAULTS", "BootstrapFilter", "FilterOptions",
-           "FilterResult", "IdentificationResult", "IdentifyOptions", "ParameterPrior", "Passage", "PassageRecord",
-           "PriorSet", "VehicleParameterModel", "VehicleParticles", "auto_substeps",
+           "FilterResult", "IdentificationResult", "IdentifyOptions", "ParameterPrior",
+           "Passage", "PassageRecord", "PriorSet", "VehicleParameterModel", "VehicleParticles", "auto_substeps",
            "default_priors", "ess_from_logw", "identify_passage", "log_normalise",
            "nominal_vehicle", "relative_priors", "simulate_run_record",
            "systematic_resampling"]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -23,6 +23,13 @@ class IdentificationResult:
     sensor_ids : (s,); measured_acc_m_s2, predicted_acc_m_s2 : (n, s) (predicted: re-simulated
     with the posterior mean); wheel_labels : (w,); contact_force_N : (n, w) re-simulated
     interaction forces; static_wheel_load_N : (w,) static loads the forces oscillate about.
+
+    Fields of the default (SMC) method, empty for the bootstrap filter: method ("smc" or
+    "bootstrap"); roles (p,) what each parameter is (identified / nuisance / weighed);
+    prior_mean, prior_std (p,) of the prior; history_x (n_h,) the abscissa of the history
+    (tempering exponents; None: time_s) and history_label its name; diagnostics
+    (:class:`fe_update.identify.whole_record.FitDiagnostics` or None); choices : what the
+    identification assumed, one sentence per item (for the report); runtime_s, evaluations.
     """
 
     run_id: str
@@ -50,6 +57,17 @@ class IdentificationResult:
     static_wheel_load_N: np.ndarray
     n_particles: int
     seed: int | None
+    method: str = "bootstrap"
+    roles: tuple[str, ...] = ()
+    prior_mean: np.ndarray | None = None
+    prior_std: np.ndarray | None = None
+    history_x: np.ndarray | None = None
+    history_label: str = "time since entry (s)"
+    diagnostics: object = None
+    choices: tuple[str, ...] = ()
+    runtime_s: float = 0.0
+    evaluations: int = 0
+    extra: dict = field(default_factory=dict)
 
     def parameters_json(self) -> dict:
         """``{NAME: {"mean", "std", "ci95": [lo, hi]}}`` in natural units."""
@@ -61,3 +79,17 @@ class IdentificationResult:
         """The CLI's ``--json`` document."""
         return {"run": self.run_id, "vehicle_model": self.vehicle_model,
                 "parameters": self.parameters_json()}
+
+    def fit_json(self) -> dict:
+        """How well the model fits the record (item 8), per sensor; {} for the bootstrap."""
+        d = self.diagnostics
+        if d is None:
+            return {}
+        per = {sid: {"residual_rms_m_s2": float(d.residual_rms[j]),
+                     "record_rms_m_s2": float(d.record_rms[j]),
+                     "misfit_ratio": float(d.misfit[j]),
+                     "estimated_error_std_m_s2": float(d.sigma_hat[j]),
+                     "stated_noise_std_m_s2": float(d.noise_stated[j]),
+                     "autocorrelation_time": float(d.tau[j])}
+               for j, sid in enumerate(self.sensor_ids)}
+        return {"fits": bool(d.fits), "verdict": d.verdict, "sensors": per}

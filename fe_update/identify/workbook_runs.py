@@ -8,15 +8,18 @@ and the ``profile`` sheet (the deck profile under the wheels) where present.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from fe_update.errors import InputError
+from fe_update.errors import InputError, ModelError
 from fe_update.identify.identification import (
     IdentifyOptions,
     Passage,
     PassageRecord,
     identify_passage,
 )
+from fe_update.identify.measurement import MeasurementOptions
 from fe_update.identify.vehicle_params import nominal_vehicle
 
 #: chainage grid of the road under the wheels (m): spacing and run-out beyond the deck ends
@@ -26,22 +29,45 @@ ROAD_RUNOUT_M = 60.0
 #: option name -> command-line flag, for one-line messages about a bad option
 OPTION_FLAGS = {"vehicle_model": "--vehicle-model", "n_particles": "--particles",
                 "noise_ratio": "--noise-ratio", "prior_width": "--prior-width",
-                "substeps": "--substeps"}
+                "substeps": "--substeps", "method": "--method", "highpass_hz": "--highpass-hz",
+                "lowpass_hz": "--lowpass-hz", "measurement": "--highpass-hz/--lowpass-hz"}
 
 
-def identify_options(vehicle_model: int = 1, particles: int = 1000, noise_ratio: float = 0.05,
-                     prior_width: float = 0.5, substeps: int | None = None) -> IdentifyOptions:
+def identify_options(vehicle_model: int = 1, particles: int | None = None,
+                     noise_ratio: float = 0.05, prior_width: float = 0.5,
+                     substeps: int | None = None, method: str = "smc",
+                     highpass_hz: float | None = None,
+                     lowpass_hz: float | None = None) -> IdentifyOptions:
     """Validated :class:`IdentifyOptions`; a bad value is a one-line InputError naming its flag."""
     try:
+        band = MeasurementOptions(highpass_hz=highpass_hz, lowpass_hz=lowpass_hz)
         return IdentifyOptions(vehicle_model=vehicle_model, n_particles=particles,
                                noise_ratio=noise_ratio, prior_width=prior_width,
-                               substeps=substeps)
+                               substeps=substeps, method=method, measurement=band)
     except ValueError as exc:
         err = exc.errors()[0] if hasattr(exc, "errors") else None
         if err is None:
             raise InputError(f"identify options: {exc}") from None
-        flag = OPTION_FLAGS.get(str(err["loc"][0]), str(err["loc"][0]))
+        loc = str(err["loc"][0]) if err["loc"] else "measurement"
+        flag = OPTION_FLAGS.get(loc, loc)
         raise InputError(f"{flag} = {err.get('input')!r}: {err['msg']}") from None
+
+
+def with_workbook_band(options: IdentifyOptions, test_info) -> IdentifyOptions:
+    """The options with the workbook's analysis band (``test_info`` keys ``highpass_hz`` /
+    ``lowpass_hz``) where the options (command line) leave it unset."""
+    mo = options.measurement
+    hp = mo.highpass_hz if mo.highpass_hz is not None else test_info.highpass_hz
+    lp = mo.lowpass_hz if mo.lowpass_hz is not None else test_info.lowpass_hz
+    if (hp, lp) == (mo.highpass_hz, mo.lowpass_hz):
+        return options
+    try:
+        band = MeasurementOptions(**{**mo.model_dump(), "highpass_hz": hp, "lowpass_hz": lp})
+    except ValueError:
+        raise InputError(f"sheet 'test_info': the band highpass_hz = {hp}, lowpass_hz = {lp} "
+                         f"(with the command line's) is empty; expected highpass < lowpass"
+                         ) from None
+    return options.model_copy(update={"measurement": band})
 
 
 def select_run(wb, run_id: str | None):
@@ -58,9 +84,11 @@ def select_run(wb, run_id: str | None):
                      f"{[r.run_id for r in wb.runs]}")
 
 
-def surveyed_road(wb, length_m, interpolation: str = "cubic"):
+def surveyed_road(wb, length_m, interpolation: str = "cubic", contact_length_m: float = 0.0):
     """Road under the wheels: the ``profile`` sheet resampled on a ROAD_DX_M grid by a cubic
-    spline (end values held beyond the survey), or a smooth road without one.
+    spline (end values held beyond the survey), or a smooth road without one; averaged over
+    the tyre contact length ``contact_length_m`` when it is > 0 (a tyre envelops the
+    wavelengths shorter than its patch; :func:`fe_update.vbi.profile.tyre_smoothing`).
 
     A cubic spline rather than linear interpolation: a survey every 0.1 m resolves wavelengths
     down to ~0.5 m only a few points per wavelength, and the chords of linear interpolation
@@ -77,18 +105,20 @@ def surveyed_road(wb, length_m, interpolation: str = "cubic"):
         raise InputError(f"{wb.path}: sheet 'profile' has {n_points} distinct chainages; "
                          f"expected at least 4 survey points")
     left, right = survey_tracks(wb.profile, x, interpolation)
-    return build_road(x, None, left[None], right[None], 1)
+    return build_road(x, None, left[None], right[None], 1, contact_length_m)
 
 
 def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptions,
                           seed: int = 0, profile_interpolation: str = "cubic"):
-    """Identify the truck of one run of workbook ``wb`` over the modal ``bridge``.
+    """Identify the truck of one run of workbook ``wb`` over ``bridge``: a ModalBridge, or
+    the (calibrated) BridgeModel, whose modes the method then chooses.
 
     Uses the run's speed, lane, direction and entry time, its ``vehicles`` row and the
     ``profile`` sheet where present (``profile_interpolation``: see :func:`surveyed_road`).
     Returns an :class:`~fe_update.identify.result.IdentificationResult`.
     """
     run_ = select_run(wb, run_id)
+    options = with_workbook_band(options, wb.test_info)
     if run_.vehicle_id not in wb.vehicles:
         raise InputError(f"{wb.path}: sheet 'runs', run {run_.run_id!r}: vehicle_id "
                          f"{run_.vehicle_id!r} is not in sheet 'vehicles'")
@@ -100,41 +130,75 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
     sensors_xy = np.array([xy[s] for s in rec.sensor_ids], float)
     record = PassageRecord(rec.time_s, rec.data, sensors_xy, rec.sensor_ids, run_.run_id)
     passage = Passage(run_.speed_kmh, run_.lane_y_m, run_.direction, run_.entry_time_s,
-                      surveyed_road(wb, bridge.length_m, profile_interpolation))
+                      surveyed_road(wb, _length_m(bridge), profile_interpolation,
+                                    options.contact_length_m if options.method == "smc" else 0.0))
     return identify_passage(bridge, nominal, record, passage, options,
                             np.random.default_rng(seed), seed=seed)
 
 
+def _length_m(bridge) -> float:
+    """Deck length of a ModalBridge or a BridgeModel."""
+    if hasattr(bridge, "length_m"):
+        return float(bridge.length_m)
+    return float(sum(bridge.geometry.spans_m))
+
+
+@dataclass(frozen=True)
+class RunFailure:
+    """A run that could not be identified: run_id, the one-line reason and, when the record
+    was compared with the model, the misfit per sensor (residual RMS / record RMS)."""
+
+    run_id: str
+    reason: str
+    misfit: dict | None = None
+
+    def to_json(self) -> dict:
+        out = {"run": self.run_id, "status": "failed", "reason": self.reason}
+        if self.misfit:
+            out["misfit_ratio"] = self.misfit
+        return out
+
+
 def _identify_run(shared, job):
-    """One run of a workbook (the unit of :func:`fe_update.parallel.map_units`)."""
+    """One run of a workbook (the unit of :func:`fe_update.parallel.map_units`): its
+    IdentificationResult, or a :class:`RunFailure` when it cannot be identified."""
     wb, bridge, options = shared
     run_id, seed = job
-    return identify_workbook_run(wb, bridge, run_id, options, seed=seed)
+    try:
+        return identify_workbook_run(wb, bridge, run_id, options, seed=seed)
+    except (InputError, ModelError) as exc:
+        return RunFailure(run_id, str(exc), getattr(exc, "misfit", None))
 
 
 def identify_all_runs(wb, bridge, options: IdentifyOptions, seed: int = 0,
-                      progress=None, scheduler: str | None = None) -> list:
-    """Identify the truck of every run of ``wb`` over the modal ``bridge``.
+                      progress=None, scheduler: str | None = None
+                      ) -> tuple[list, list[RunFailure]]:
+    """Identify the truck of every run of ``wb`` over ``bridge`` (see
+    :func:`identify_workbook_run`); one run that cannot be identified (bad run data, a
+    record the model cannot explain) does not stop the others.
 
-    Returns one :class:`~fe_update.identify.result.IdentificationResult` per run, each with
-    its own seed (``seed`` + run index) so runs are reproducible one by one. ``progress``
-    (optional, :class:`fe_update.progress.Progress`) is told each run; ``scheduler`` (a Dask
-    scheduler address) identifies the runs on that cluster, with the same numbers.
+    Returns (results, failures): one :class:`~fe_update.identify.result.
+    IdentificationResult` per identified run, each with its own seed (``seed`` + run
+    index) so runs are reproducible one by one, and one :class:`RunFailure` per other run.
+    ``progress`` (optional, :class:`fe_update.progress.Progress`) is told each run;
+    ``scheduler`` (a Dask scheduler address) identifies the runs on that cluster, with the
+    same numbers.
     """
     jobs = [(run.run_id, seed + i) for i, run in enumerate(wb.runs)]
+    what = f"({options.particles} particles, Model-{options.vehicle_model})"
     if scheduler:
         from fe_update.parallel import map_units
 
         if progress is not None:
-            progress.stage(f"identifying the trucks of {len(jobs)} runs on {scheduler} "
-                           f"({options.n_particles} particles, Model-{options.vehicle_model})",
+            progress.stage(f"identifying the trucks of {len(jobs)} runs on {scheduler} {what}",
                            total=len(jobs))
-        return map_units(_identify_run, jobs, shared=(wb, bridge, options),
-                         scheduler=scheduler, progress=progress)
-    results = []
-    for run_id, run_seed in jobs:
-        if progress is not None:
-            progress.stage(f"identifying the truck of run {run_id} "
-                           f"({options.n_particles} particles, Model-{options.vehicle_model})")
-        results.append(identify_workbook_run(wb, bridge, run_id, options, seed=run_seed))
-    return results
+        outcomes = map_units(_identify_run, jobs, shared=(wb, bridge, options),
+                             scheduler=scheduler, progress=progress)
+    else:
+        outcomes = []
+        for job in jobs:
+            if progress is not None:
+                progress.stage(f"identifying the truck of run {job[0]} {what}")
+            outcomes.append(_identify_run((wb, bridge, options), job))
+    failures = [o for o in outcomes if isinstance(o, RunFailure)]
+    return [o for o in outcomes if not isinstance(o, RunFailure)], failures

@@ -27,10 +27,13 @@ def parameter_table(res: IdentificationResult, truth: dict | None = None) -> pd.
     """One row per identified parameter (and the fixed ones, marked 'fixed at nominal')."""
     rows = []
     for i, n in enumerate(res.names):
-        row = {"parameter": n, "alias": res.aliases[i], "status": "identified",
+        row = {"parameter": n, "alias": res.aliases[i],
+               "status": res.roles[i] if res.roles else "identified",
                "mean": res.mean[i], "std": res.std[i], "ci95_low": res.ci95[0, i],
                "ci95_high": res.ci95[1, i], "cov_pct": 100 * res.std[i] / abs(res.mean[i]),
                "prior_lower": res.prior_lower[i], "prior_upper": res.prior_upper[i]}
+        if res.prior_std is not None:
+            row["std_over_prior_std"] = res.std[i] / res.prior_std[i]
         if truth is not None and n in truth:
             row["truth"] = truth[n]
             row["error_pct"] = 100 * (res.mean[i] / truth[n] - 1)
@@ -78,23 +81,35 @@ def _plot_progressive(res: IdentificationResult) -> plt.Figure:
             continue
         q = numbers.quantity_of(res.names[i]) or numbers.RATIO
         m, s = q.scale * res.history_mean[:, i], q.scale * res.history_std[:, i]
-        ax.fill_between(res.time_s, m - 2 * s, m + 2 * s, color="C0", alpha=0.25,
+        x = _history_x(res)
+        ax.fill_between(x, m - 2 * s, m + 2 * s, color="C0", alpha=0.25,
                         label="mean ± 2 std")
-        ax.plot(res.time_s, m, color="C0", label="posterior mean (filter)")
+        ax.plot(x, m, color="C0", label="posterior mean (filter)" if res.history_x is None
+                else "posterior mean (tempered)")
+        if res.history_x is not None:
+            ax.set_xscale("log")
         title = numbers.header(f"{vehicle_parameter_name(res.names[i])} {res.aliases[i]}", q)
-        kit.finish_axes(ax, _TIME, title=title, title_size=9)
+        kit.finish_axes(ax, res.history_label, title=title, title_size=9)
     axes.flat[0].legend(fontsize=7)
     fig.tight_layout()
     return fig
 
 
+def _history_x(res: IdentificationResult) -> np.ndarray:
+    """Abscissa of the history plots: time (bootstrap) or tempering exponent (smc)."""
+    return res.time_s if res.history_x is None else res.history_x
+
+
 def _plot_ess(res: IdentificationResult) -> plt.Figure:
     fig, ax = plt.subplots(figsize=(7, 2.8))
-    ax.plot(res.time_s, res.ess, lw=1)
+    x = _history_x(res)
+    ax.plot(x, res.ess, lw=1, marker="o" if res.history_x is not None else None, ms=3)
     r = res.resampled
-    ax.plot(res.time_s[r], res.ess[r], "r.", ms=3, label="resampled after this step")
-    kit.finish_axes(ax, _TIME, "ESS", f"effective sample size (N = {res.n_particles})",
-                    legend=7)
+    ax.plot(x[r], res.ess[r], "r.", ms=3, label="resampled after this step")
+    if res.history_x is not None:
+        ax.set_xscale("log")
+    kit.finish_axes(ax, res.history_label, "ESS",
+                    f"effective sample size (N = {res.n_particles})", legend=7)
     fig.tight_layout()
     return fig
 
@@ -114,7 +129,11 @@ def _plot_acc(res: IdentificationResult) -> plt.Figure:
     s = len(res.sensor_ids)
     fig, axes = plt.subplots(s, 1, figsize=(7, 2.4 * s), squeeze=False)
     for j, ax in enumerate(axes[:, 0]):
-        ax.plot(res.time_s, res.measured_acc_m_s2[:, j], color="0.6", lw=0.8, label="measured")
+        d = res.diagnostics
+        if d is not None:
+            ax.fill_between(res.time_s, d.band[0, :, j], d.band[1, :, j], color="C3",
+                            alpha=0.2, lw=0, label="95 % posterior predictive band")
+        ax.plot(res.time_s, res.measured_acc_m_s2[:, j], color="0.4", lw=0.8, label="measured")
         ax.plot(res.time_s, res.predicted_acc_m_s2[:, j], color="C3", lw=1,
                 label="predicted (posterior mean)")
         kit.finish_axes(ax, ylabel="acc (m/s2)", title=f"sensor {res.sensor_ids[j]}",
@@ -125,8 +144,44 @@ def _plot_acc(res: IdentificationResult) -> plt.Figure:
     return fig
 
 
+def _plot_prior_posterior(res: IdentificationResult) -> plt.Figure:
+    """Each parameter's prior 95 % range and posterior 95 % interval, relative to the prior
+    range's centre: how much the record taught."""
+    p = len(res.names)
+    fig, ax = plt.subplots(figsize=(7, 0.35 * p + 1.2))
+    ref = 0.5 * (res.prior_lower + res.prior_upper)
+    y = np.arange(p)[::-1]
+    ax.hlines(y, res.prior_lower / ref, res.prior_upper / ref, color="0.75", lw=7,
+              label="prior 95 %")
+    ax.hlines(y, res.ci95[0] / ref, res.ci95[1] / ref, color="C0", lw=3,
+              label="posterior 95 %")
+    ax.plot(res.mean / ref, y, "k|", ms=10, label="posterior mean")
+    ax.set_yticks(y, [a or n for n, a in zip(res.names, res.aliases)], fontsize=7)
+    kit.finish_axes(ax, "value / centre of the prior range", title="posterior against prior",
+                    legend=7)
+    fig.tight_layout()
+    return fig
+
+
+def _plot_residuals(res: IdentificationResult) -> plt.Figure:
+    """Per sensor: residual RMS at the posterior mean, the estimated error std and the
+    stated logger noise (m/s2)."""
+    d = res.diagnostics
+    x = np.arange(len(res.sensor_ids))
+    fig, ax = plt.subplots(figsize=(7, 3.0))
+    ax.bar(x - 0.27, d.residual_rms, 0.27, label="residual RMS")
+    ax.bar(x, d.sigma_hat, 0.27, label="estimated error std")
+    ax.bar(x + 0.27, d.noise_stated, 0.27, label="stated logger noise")
+    ax.set_xticks(x, res.sensor_ids, rotation=60, fontsize=7)
+    kit.finish_axes(ax, None, "m/s2", "residual against the estimated error", legend=7)
+    fig.tight_layout()
+    return fig
+
+
 PLOTS = {"progressive_estimates.png": _plot_progressive, "ess.png": _plot_ess,
          "axle_forces.png": _plot_forces, "acceleration_fit.png": _plot_acc}
+#: plots of the default (smc) method only: they need its fit diagnostics
+SMC_PLOTS = {"prior_posterior.png": _plot_prior_posterior, "residuals.png": _plot_residuals}
 
 
 def _history_tables(res: IdentificationResult) -> dict[str, pd.DataFrame]:
@@ -162,7 +217,8 @@ def write_xlsx(res: IdentificationResult, path: Path, truth: dict | None = None)
                                  **_history_tables(res), "info": _info_table(res)})
 
 
-_TITLES = {"ess.png": "Effective sample size"}
+_TITLES = {"ess.png": "Effective sample size", "prior_posterior.png": "Posterior against prior",
+           "residuals.png": "Residuals against the estimated error"}
 _CAPTIONS = {
     "progressive_estimates.png": "Posterior mean ± 2 std of each parameter as the truck "
                                  "crosses (the filter's estimate after each record step).",
@@ -170,7 +226,16 @@ _CAPTIONS = {
     "axle_forces.png": "Wheel-bridge interaction forces re-simulated with the posterior mean; "
                        "dashed: static loads.",
     "acceleration_fit.png": "Measured accelerations and the posterior-mean prediction per "
-                            "sensor.",
+                            "sensor (smc: with the 95 % posterior predictive band).",
+    "prior_posterior.png": "Each parameter's prior 95 % range (grey) and posterior 95 % "
+                           "interval (blue), relative to the centre of the prior range.",
+    "residuals.png": "Per sensor: the residual RMS at the posterior mean, the error std the "
+                     "model estimated and the logger noise it was told.",
+}
+_SMC_CAPTIONS = {
+    "progressive_estimates.png": "Posterior mean ± 2 std of each parameter along the "
+                                 "tempering (the record's weight grows from 0 to 1).",
+    "ess.png": "Effective sample size before each resampling of the tempered SMC.",
 }
 
 
@@ -179,18 +244,30 @@ def render_html(res: IdentificationResult, pngs: dict[str, bytes],
     """The report as one HTML string (``pngs``: plot file name -> PNG bytes)."""
     fixed = ", ".join(f"{vehicle_parameter_name(k)} = {value_with_unit(v, numbers.quantity_of(k))}"
                       for k, v in res.fixed.items()) or "none"
-    method = kit.paragraph(f"Bootstrap particle filter, {res.n_particles} particles, seed "
-                           f"{res.seed}, then a least-squares refinement and importance "
-                           f"sampling. Held at nominal values: {fixed}.")
+    method = _method_html(res, fixed)
+    captions = {**_CAPTIONS, **(_SMC_CAPTIONS if res.method == "smc" else {})}
     figures = [kit.Section(_TITLES.get(name, name[:-4].replace("_", " ").capitalize()),
-                           [kit.figure_html(name, png, _CAPTIONS.get(name))])
+                           [kit.figure_html(name, png, captions.get(name))])
                for name, png in pngs.items()]
-    body = [kit.Section("Parameters", [_parameters_html(res, truth), method]), *figures,
-            kit.Section("Run details", [kit.html_table(_info_table(res))])]
+    fit = ([kit.Section("How far to trust it", [kit.paragraph(res.diagnostics.verdict)])]
+           if res.diagnostics is not None else [])
+    body = [*fit, kit.Section("Parameters", [_parameters_html(res, truth), *method]),
+            *figures, kit.Section("Run details", [kit.html_table(_info_table(res))])]
     return kit.page(f"identification {res.run_id}", body,
                     heading=f"Vehicle identification, run {res.run_id}, "
                             f"Model-{res.vehicle_model}",
                     summary=identification_summary(res, truth), toc=True)
+
+
+def _method_html(res: IdentificationResult, fixed: str) -> list[str]:
+    """What method ran and what it assumed (one paragraph, then the stated choices)."""
+    if res.method != "smc":
+        return [kit.paragraph(f"Bootstrap particle filter, {res.n_particles} particles, seed "
+                              f"{res.seed}, then a least-squares refinement and importance "
+                              f"sampling. Held at nominal values: {fixed}.")]
+    return [kit.paragraph(f"Tempered SMC over the whole record, {res.n_particles} particles, "
+                          f"seed {res.seed}, {res.evaluations} simulated passages. Held: "
+                          f"{fixed}. What it assumed:"), kit.bullet_list(res.choices)]
 
 
 def write_report(res: IdentificationResult, folder: Path, truth: dict | None = None) -> Path:
@@ -198,9 +275,31 @@ def write_report(res: IdentificationResult, folder: Path, truth: dict | None = N
     ``identification.json``; returns ``folder``."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    pngs = {name: kit.figure_png(plot(res)) for name, plot in PLOTS.items()}
+    plots = {**PLOTS, **(SMC_PLOTS if res.diagnostics is not None else {})}
+    pngs = {name: kit.figure_png(plot(res)) for name, plot in plots.items()}
     kit.write_pngs(pngs, folder, suffix="")
     write_xlsx(res, folder / "report.xlsx", truth)
     kit.write_text(folder / "report.html", render_html(res, pngs, truth))
-    kit.write_text(folder / "identification.json", json.dumps(res.to_json(), indent=2))
+    doc = {**res.to_json(), "method": res.method}
+    if res.diagnostics is not None:
+        doc.update(fit=res.fit_json(), choices=list(res.choices),
+                   learning_rate=res.extra.get("learning_rate"))
+    kit.write_text(folder / "identification.json", json.dumps(doc, indent=2))
+    return folder
+
+
+def write_failure(failure, folder: Path) -> Path:
+    """Fill ``folder`` for a run that could not be identified: ``report.html`` (the reason
+    and, when known, the misfit per sensor) and ``failure.json``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    body = [kit.paragraph(f"Run {failure.run_id} could not be identified: {failure.reason}")]
+    if failure.misfit:
+        df = pd.DataFrame({"sensor": list(failure.misfit),
+                           "residual RMS / record RMS": list(failure.misfit.values())})
+        body.append(kit.html_table(df))
+    kit.write_text(folder / "report.html",
+                   kit.page(f"identification {failure.run_id}", body,
+                            heading=f"Vehicle identification, run {failure.run_id}: failed"))
+    kit.write_text(folder / "failure.json", json.dumps(failure.to_json(), indent=2))
     return folder

@@ -161,10 +161,14 @@ def identification_summary(res, truth: dict | None = None) -> list[str]:
                f"{pct(ratio)} of the measured acceleration RMS at the "
                f"{count_word(len(res.sensor_ids))} sensor"
                f"{'s' if len(res.sensor_ids) != 1 else ''}.")
-    out.append(f"The particle filter ({res.n_particles} particles) resampled at "
-               f"{int(np.sum(res.resampled))} of {res.time_s.size} steps; the effective sample "
-               f"size fell to {pct(100 * float(np.min(res.ess)) / res.n_particles)} of the "
-               "particles at its lowest.")
+    if getattr(res, "method", "bootstrap") == "smc":
+        out.append(f"The tempered SMC ({res.n_particles} particles) reached the posterior in "
+                   f"{res.ess.size} stages.")
+    else:
+        out.append(f"The particle filter ({res.n_particles} particles) resampled at "
+                   f"{int(np.sum(res.resampled))} of {res.time_s.size} steps; the effective "
+                   f"sample size fell to {pct(100 * float(np.min(res.ess)) / res.n_particles)} "
+                   "of the particles at its lowest.")
     if truth:
         errs = {n: 100 * (res.mean[i] / truth[n] - 1) for i, n in enumerate(res.names)
                 if n in truth}

@@ -250,12 +250,33 @@ def _read_test_info(sheet: Sheet) -> S.TestInfo:
             "value",
             f"acceleration_unit {unit!r} is not supported; expected 'm/s2' or 'g'",
         )
+    band = _analysis_band(table, rows, fs)
     return S.TestInfo(
         bridge=text("bridge"),
         date=text("date"),
         sampling_rate_hz=fs,
         acceleration_unit=unit.lower(),
+        highpass_hz=band[0],
+        lowpass_hz=band[1],
     )
+
+
+def _analysis_band(table: Table, rows: dict[str, int], fs: float):
+    """Optional ``highpass_hz`` / ``lowpass_hz`` (> 0, below fs / 2, high below low)."""
+    band = []
+    for key in ("highpass_hz", "lowpass_hz"):
+        if key not in rows or _blank(table, rows[key], "value"):
+            band.append(None)
+            continue
+        hz = table.positive(rows[key], "value", f"{key} in Hz")
+        if hz >= 0.5 * fs:
+            raise table.error(rows[key], "value", f"{key} = {hz:g} Hz is not below half the "
+                              f"sampling rate ({0.5 * fs:g} Hz)")
+        band.append(hz)
+    if band[0] is not None and band[1] is not None and band[0] >= band[1]:
+        raise table.error(rows["highpass_hz"], "value", f"highpass_hz = {band[0]:g} Hz is not "
+                          f"below lowpass_hz = {band[1]:g} Hz")
+    return band
 
 
 def _blank(table: Table, row: int, name: str) -> bool:

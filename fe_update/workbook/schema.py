@@ -39,7 +39,8 @@ RESERVED_SHEETS = (
 )
 
 TEST_INFO_COLUMNS = ("key", "value")
-TEST_INFO_KEYS = ("bridge", "date", "sampling_rate_hz", "acceleration_unit")
+TEST_INFO_KEYS = ("bridge", "date", "sampling_rate_hz", "acceleration_unit", "highpass_hz",
+                  "lowpass_hz")
 SENSOR_COLUMNS = ("sensor_id", "x_m", "y_m", "direction")
 TIME_COLUMN = "time_s"
 MODE_COLUMNS = ("mode", "frequency_hz", "damping_pct")
@@ -81,7 +82,9 @@ def _set(obj, name: str, value) -> None:
 
 @dataclass(frozen=True)
 class TestInfo:
-    """Sheet ``test_info``: free-text bridge name and date, sampling rate (Hz) and unit."""
+    """Sheet ``test_info``: free-text bridge name and date, sampling rate (Hz) and unit; the
+    optional analysis band of the truck runs (``highpass_hz`` / ``lowpass_hz``, a spec
+    extension: the identification filters record and prediction to it)."""
 
     __test__ = False  # not a pytest test class despite the name
 
@@ -89,6 +92,8 @@ class TestInfo:
     date: str
     sampling_rate_hz: float
     acceleration_unit: Literal["m/s2", "g"] = "m/s2"
+    highpass_hz: float | None = None
+    lowpass_hz: float | None = None
 
 
 @dataclass(frozen=True)

@@ -169,7 +169,9 @@ def _table_sheets(wb: S.FieldWorkbook) -> list[tuple[str, tuple, list]]:
     out = [(S.SHEET_TEST_INFO, S.TEST_INFO_COLUMNS,
             [("bridge", info.bridge), ("date", info.date),
              ("sampling_rate_hz", info.sampling_rate_hz),
-             ("acceleration_unit", info.acceleration_unit)]),
+             ("acceleration_unit", info.acceleration_unit)]
+            + [(k, getattr(info, k)) for k in ("highpass_hz", "lowpass_hz")
+               if getattr(info, k) is not None]),
            (S.SHEET_SENSORS, S.SENSOR_COLUMNS,
             [(s.sensor_id, s.x_m, s.y_m, s.direction) for s in wb.sensors])]
     if wb.modes is not None:

@@ -30,4 +30,11 @@ def true_truck(nominal, factors):
 
 
 def errors_pct(res, truth):
-    return {n: 100.0 * (res.mean[i] / truth[n] - 1.0) for i, n in enumerate(res.names)}
+    """Relative errors (%) of the result's parameters that the truth holds (the weighed axle
+    masses of the default method are sprung + unsprung)."""
+    full = dict(truth)
+    for a in ("front", "rear"):
+        if f"{a}_sprung_mass_kg" in truth:
+            full[f"{a}_axle_mass_kg"] = truth[f"{a}_sprung_mass_kg"] + truth[f"{a}_unsprung_mass_kg"]
+    return {n: 100.0 * (res.mean[i] / full[n] - 1.0) for i, n in enumerate(res.names)
+            if n in full}

@@ -119,7 +119,8 @@ def test_template_layout(tmp_path):
     assert header("vehicles") == SPEC_VEHICLE_COLUMNS
     assert header("profile") == ("chainage_m", "elevation_mm", "left_mm", "right_mm")
     keys = [r[0] for r in book["test_info"].iter_rows(min_row=2, values_only=True)]
-    assert keys == ["bridge", "date", "sampling_rate_hz", "acceleration_unit"]
+    assert keys == ["bridge", "date", "sampling_rate_hz", "acceleration_unit", "highpass_hz",
+                    "lowpass_hz"]
     text = " ".join(str(c) for r in book["instructions"].iter_rows(values_only=True) for c in r)
     assert "case-insensitive" in text and "m/s2" in text
     book.close()

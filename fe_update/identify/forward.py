@@ -1,0 +1,130 @@
+"""The forward model of the default identification: parameter samples -> the record they
+predict, through the VBI and the measurement chain (:mod:`.measurement`).
+
+- Bridge modes: every FE mode up to the chain's stated multiple of the cut-off
+  (:func:`bridge_for_chain`), their frequencies and damping PRE-WARPED for the Newmark step
+  (:func:`prewarped`): average acceleration is the trapezoidal rule, which maps a pole s to
+  ``(1 + s h) / (1 - s h)`` (h = dt / 2) instead of ``exp(s dt)``, so a mode near the
+  cut-off gains ~0.8 % of period per cycle at 8 x fs and drifts out of phase over a passage;
+  giving each mode the pole ``tanh(s h) / h`` makes the discrete free vibration exact
+  (the bilinear transform's pre-warping, applied per mode).
+- The truck drives a run-up of ``approach_m`` on the surveyed road before the entrance so
+  that it arrives moving as the road made it move.
+- Station accelerations of every sample in one batched pass (``VBIStepper.
+  sensor_accelerations`` when the VBI has it, the step loop otherwise), in chunks of
+  ``chunk`` vehicles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fe_update.conventions import RECORD_SIGN
+from fe_update.errors import InputError
+from fe_update.identify.measurement import MeasurementChain, MeasurementOptions
+from fe_update.vbi.bridge import ModalBridge
+from fe_update.vbi.solver import VBIStepper
+
+
+def prewarped(bridge: ModalBridge, dt_s: float) -> ModalBridge:
+    """The bridge with per-mode (frequency, damping) whose trapezoidal-rule poles equal the
+    exact poles ``exp(s dt)`` of the given ones (module docstring); modes with
+    omega dt / 2 > 1 (above ~0.3 / dt Hz, never kept here) are left as they are."""
+    w, z = bridge.omega, bridge.damping_ratios
+    h = 0.5 * dt_s
+    s = -z * w + 1j * w * np.sqrt(np.maximum(1.0 - z * z, 0.0))
+    warp = w * h <= 1.0
+    s_t = np.where(warp, np.tanh(s * h) / h, s)
+    w_t = np.abs(s_t)
+    return ModalBridge(frequencies_hz=w_t / (2 * np.pi), damping_ratios=-s_t.real / w_t,
+                       length_m=bridge.length_m, descriptions=bridge.descriptions,
+                       shape_fn=bridge.shape_fn, moment_fn=bridge.moment_fn)
+
+
+class _ModeSubset:
+    """The first n modes of a BridgeModes (frequencies, shapes, descriptions)."""
+
+    def __init__(self, modes, n: int):
+        self.frequencies_hz = np.asarray(modes.frequencies_hz)[:n]
+        self.descriptions = tuple(modes.descriptions)[:n]
+        self._modes, self._n = modes, n
+
+    def vertical_at(self, points):
+        return np.asarray(self._modes.vertical_at(points))[: self._n]
+
+
+def bridge_for_chain(model, fs_hz: float, options: MeasurementOptions,
+                     damping_ratio: float | None = None, max_modes: int = 200) -> ModalBridge:
+    """The modal bridge of a bridge model file with every mode up to
+    ``options.max_mode_hz(fs_hz)``."""
+    from fe_update.fe import modal_analysis
+    from fe_update.vbi.bridge import modal_bridge_from_modes
+
+    f_max = options.max_mode_hz(fs_hz)
+    n = 24
+    while True:
+        modes = modal_analysis(model, n)
+        keep = int(np.sum(np.asarray(modes.frequencies_hz) <= f_max))
+        if keep < n or n >= max_modes:
+            break
+        n = min(2 * n, max_modes)
+    if keep == 0:
+        raise InputError(f"the bridge has no mode below {f_max:g} Hz (1.5 x the record's "
+                         f"cut-off); check the model file and sampling_rate_hz")
+    ratio = model.damping.ratio if damping_ratio is None else damping_ratio
+    return modal_bridge_from_modes(_ModeSubset(modes, keep), ratio,
+                                   float(sum(model.geometry.spans_m)))
+
+
+@dataclass(frozen=True)
+class RecordWindow:
+    """Record samples used: ``fit`` (slice of record samples compared with the prediction),
+    ``ext`` (the samples the analysis band filters, fit inside it), the simulation level
+    before the first ext sample (``first``, index into the stepper's levels) and the
+    sub-step ``offset_s`` of every record sample after its level."""
+
+    fit: slice
+    ext: slice
+    first: int
+    offset_s: float
+
+    @property
+    def inner(self) -> slice:
+        """``fit`` relative to ``ext``."""
+        return slice(self.fit.start - self.ext.start, self.fit.stop - self.ext.start)
+
+
+@dataclass(frozen=True)
+class RecordForward:
+    """theta (n, p) natural units -> predicted record (n, n_fit, n_sensors), m/s2 positive
+    up, through the chain (band applied over the ext window). ``space`` maps theta to
+    vehicles; ``stepper`` is the passage on the simulation grid (template vehicle)."""
+
+    stepper: VBIStepper
+    space: object
+    chain: MeasurementChain
+    window: RecordWindow
+    chunk: int = 500
+
+    def __call__(self, theta: np.ndarray) -> np.ndarray:
+        theta = np.atleast_2d(theta)
+        return np.concatenate([self._batch(theta[i:i + self.chunk])
+                               for i in range(0, theta.shape[0], self.chunk)])
+
+    def _batch(self, theta: np.ndarray) -> np.ndarray:
+        fast = RECORD_SIGN * station_accelerations(self.stepper, self.space.vehicles(theta))
+        w = self.window
+        n_ext = w.ext.stop - w.ext.start
+        pred = self.chain.band_filter(self.chain.sample(fast, w.first, n_ext))
+        return pred[:, w.inner]
+
+
+def station_accelerations(stepper: VBIStepper, vehicles) -> np.ndarray:
+    """(n, n_levels, n_stations) m/s2 down + of a batch of different vehicles."""
+    st = stepper.with_vehicle(vehicles)
+    fast = getattr(st, "sensor_accelerations", None)
+    if fast is not None:
+        return fast(1)
+    return st.simulate(record_vehicle=False).acc_m_s2

@@ -1,0 +1,173 @@
+"""The measurement model: what a data logger does to the bridge's accelerations (issue 11,
+item 1), applied to the prediction, and the analysis band applied to record and prediction.
+
+1. The passage is simulated at ``oversampling`` (>= 8) x fs.
+2. Logger anti-alias filter (prediction only: the record went through the real one): by
+   default an 8-pole Butterworth low-pass at 0.4 fs applied forward and backward (zero
+   phase, ``scipy.signal.sosfiltfilt``; the magnitude is squared, -6 dB at the cut-off).
+   It is applied as the filter's two-sided impulse response (computed once with
+   ``sosfiltfilt`` on a unit impulse, truncated where it falls below 1e-7 of its peak) and
+   evaluated directly at the record's sample times, which are in general not on the
+   simulation grid (entry time off the grid): the kernel is shifted by that fraction of a
+   step (cubic interpolation of the kernel). The bridge is at rest before the entry, so the
+   prediction is exactly zero there.
+3. Optional analysis band ``[highpass_hz, lowpass_hz]`` (workbook ``test_info`` keys
+   ``highpass_hz`` / ``lowpass_hz`` or the command line): a 4-pole Butterworth band-, high- or
+   low-pass, zero phase, applied to the record and to the prediction over the SAME window of
+   samples (from ``pre_s`` before the entry to the end of the fitted window plus the
+   run-out), so both see the same edges.
+
+The VBI keeps every FE mode up to ``mode_cutoff_factor`` (1.5) x the cut-off (the lower of
+the anti-alias cut-off and ``lowpass_hz``): the modes above respond quasi-statically and are
+removed by the filter.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+from scipy import signal
+from scipy.interpolate import CubicSpline
+
+#: record samples per block of the anti-alias product (see MeasurementChain.sample)
+GROUP = 32
+
+
+class MeasurementOptions(BaseModel):
+    """The chain's settings (ranges declared here; see the module docstring)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    oversampling: int = Field(default=8, ge=8, le=32)
+    antialias_fraction: float = Field(default=0.4, gt=0.05, lt=0.5)
+    antialias_order: int = Field(default=8, ge=2, le=12)
+    highpass_hz: float | None = Field(default=None, gt=0.0)
+    lowpass_hz: float | None = Field(default=None, gt=0.0)
+    band_order: int = Field(default=4, ge=1, le=8)
+    mode_cutoff_factor: float = Field(default=1.5, ge=1.0, le=4.0)
+
+    @model_validator(mode="after")
+    def _band(self) -> MeasurementOptions:
+        lo, hi = self.highpass_hz, self.lowpass_hz
+        if lo is not None and hi is not None and not lo < hi:
+            raise ValueError(f"highpass_hz = {lo} must be below lowpass_hz = {hi}")
+        return self
+
+    def cutoff_hz(self, fs_hz: float) -> float:
+        """The upper edge of what the record holds: the anti-alias cut-off or lowpass_hz."""
+        aa = self.antialias_fraction * fs_hz
+        return min(aa, self.lowpass_hz) if self.lowpass_hz else aa
+
+    def max_mode_hz(self, fs_hz: float) -> float:
+        """Highest FE mode frequency kept in the VBI."""
+        return self.mode_cutoff_factor * self.cutoff_hz(fs_hz)
+
+
+def zero_phase_kernel(sos: np.ndarray, tol: float = 1e-7) -> np.ndarray:
+    """Two-sided impulse response (2 h + 1,) of ``sosfiltfilt(sos, .)``, centred, cut where
+    |h| < tol max|h| on both sides (it sums to the filter's DC gain)."""
+    n = 1
+    while True:
+        n *= 2
+        x = np.zeros(2 * n + 1)
+        x[n] = 1.0
+        h = signal.sosfiltfilt(sos, x, padtype=None)
+        big = np.flatnonzero(np.abs(h) >= tol * np.abs(h).max())
+        half = max(n - big[0], big[-1] - n)
+        if half < n // 2:
+            return h[n - half:n + half + 1]
+
+
+@dataclass(frozen=True)
+class MeasurementChain:
+    """The chain for one record: fs_hz; options; kernel (2 h + 1,) of the anti-alias filter
+    at the simulation rate, already shifted by the record's sub-step offset; band (sos) or
+    None."""
+
+    fs_hz: float
+    options: MeasurementOptions
+    kernel: np.ndarray
+    band: np.ndarray | None
+
+    @property
+    def half_width(self) -> int:
+        return (self.kernel.size - 1) // 2
+
+    @property
+    def dt_sim(self) -> float:
+        return 1.0 / (self.fs_hz * self.options.oversampling)
+
+    def sample(self, fast: np.ndarray, first: int, n_obs: int) -> np.ndarray:
+        """Filtered prediction at the record samples: fast (b, n_fast, s) on the simulation
+        grid (level j), record sample i sits ``offset`` after level ``first + r i`` (the offset
+        is folded into the kernel). Levels outside the array count as zero (the bridge at
+        rest before the entry; the caller simulates far enough after the window). Returns
+        (b, n_obs, s).
+
+        Computed as one matrix product per group of G consecutive outputs: their inputs are
+        a window of r (G - 1) + 2 h + 1 levels and the map from window to outputs is the
+        same Toeplitz block for every group (level-3 BLAS instead of a strided sum)."""
+        r, h = self.options.oversampling, self.half_width
+        g = GROUP
+        n_groups = -(-n_obs // g)
+        width = r * (g - 1) + 2 * h + 1
+        lo = first - h
+        hi = lo + r * g * (n_groups - 1) + width
+        part = fast[:, max(lo, 0):min(hi, fast.shape[1])]
+        padded = np.pad(part, ((0, 0), (max(-lo, 0), max(hi - fast.shape[1], 0)), (0, 0)))
+        x = np.moveaxis(padded, 1, 2)
+        win = sliding_window_view(x, width, axis=2)[:, :, ::r * g]  # (b, s, groups, width)
+        y = win @ self._block(g, width)  # (b, s, groups, g)
+        y = y.reshape(fast.shape[0], fast.shape[2], -1)[:, :, :n_obs]
+        return np.moveaxis(y, 1, 2)
+
+    def _block(self, g: int, width: int) -> np.ndarray:
+        """(width, g) Toeplitz block: column i holds the reversed kernel at rows r i ..."""
+        r, k = self.options.oversampling, self.kernel[::-1]
+        block = np.zeros((width, g))
+        for i in range(g):
+            block[r * i:r * i + k.size, i] = k
+        return block
+
+    def band_filter(self, x: np.ndarray, axis: int = -2) -> np.ndarray:
+        """The analysis band (zero phase) along the time axis, or x unchanged."""
+        if self.band is None:
+            return x
+        return signal.sosfiltfilt(self.band, x, axis=axis)
+
+
+def measurement_chain(fs_hz: float, offset_s: float, options: MeasurementOptions
+                      ) -> MeasurementChain:
+    """The chain of a record at fs_hz whose samples lie ``offset_s`` (0 <= offset < dt_sim)
+    after a simulation level."""
+    r = options.oversampling
+    fast = fs_hz * r
+    sos = signal.butter(options.antialias_order, options.antialias_fraction * fs_hz,
+                        fs=fast, output="sos")
+    k = zero_phase_kernel(sos)
+    h = (k.size - 1) // 2
+    lags = np.arange(-h, h + 1, dtype=float)
+    # y(t_j + offset) = sum_m k(m) x_{j - m} evaluated at a fractional lag: k(m + offset / dt)
+    shifted = CubicSpline(lags, k, bc_type="clamped")(lags + offset_s * fast,
+                                                      extrapolate=False)
+    kernel = np.nan_to_num(shifted)
+    band = _band_sos(fs_hz, options)
+    return MeasurementChain(fs_hz, options, kernel, band)
+
+
+def _band_sos(fs_hz: float, options: MeasurementOptions):
+    lo, hi = options.highpass_hz, options.lowpass_hz
+    if lo is None and hi is None:
+        return None
+    nyq = 0.5 * fs_hz
+    if (hi is not None and hi >= nyq) or (lo is not None and lo >= nyq):
+        raise ValueError(f"band [{lo}, {hi}] Hz must lie below the record's Nyquist {nyq:g} Hz")
+    if lo is not None and hi is not None:
+        return signal.butter(options.band_order, [lo, hi], btype="bandpass", fs=fs_hz,
+                             output="sos")
+    if lo is not None:
+        return signal.butter(options.band_order, lo, btype="highpass", fs=fs_hz, output="sos")
+    return signal.butter(options.band_order, hi, btype="lowpass", fs=fs_hz, output="sos")

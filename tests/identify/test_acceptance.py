@@ -1,0 +1,133 @@
+"""Acceptance of the default identification on independent records (issue 11, item 6).
+
+The records (``tests/identify/data/*.xlsx`` with their ``*.truth.json``) were made by
+:mod:`fe_update.examples.independent_runs` (``tools/make_identify_records.py``): the true
+example bridge on a mesh twice as fine with all its modes, integrated directly; trucks of
+their own integrated with DOP853 and coupled by waveform relaxation; a delta-sigma logger's
+FIR, 100 Hz, 5 % noise; a two-track road surveyed with a 0.3 mm error; tyres and unsprung
+masses off the identifier's typical values; weighed axle loads with a 0.5 % error. The
+identifier gets the workbook and the true bridge's model file on the model file's own mesh
+(the calibration is the updating tests' business), and nothing else.
+
+Reference: the truth files. Every number asserted is the identification's posterior against
+the generator's truth.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from joblib import Parallel, delayed
+
+from fe_update.examples.field_test import true_model
+from fe_update.identify.options import IdentifyOptions
+from fe_update.identify.workbook_runs import identify_workbook_run
+from fe_update.model import load_model
+from fe_update.workbook import read_workbook
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = Path(__file__).resolve().parent / "data"
+MODEL1 = tuple(sorted(p.stem.removesuffix(".truth") for p in DATA.glob("model1_*.truth.json")))
+MODEL3 = tuple(sorted(p.stem.removesuffix(".truth") for p in DATA.glob("model3_*.truth.json")))
+SPRUNG = ("front_sprung_mass_kg", "rear_sprung_mass_kg")
+STIFF = ("front_suspension_N_m", "rear_suspension_N_m")
+DAMP = ("front_suspension_damping_Ns_m", "rear_suspension_damping_Ns_m")
+CORNERS = tuple(f"{c}_suspension_N_m" for c in
+                ("front_left", "front_right", "rear_left", "rear_right"))
+LIMITS = {**dict.fromkeys(SPRUNG, 0.03), **dict.fromkeys(STIFF, 0.10),
+          **dict.fromkeys(DAMP, 0.20), **dict.fromkeys(CORNERS, 0.10)}
+
+
+def identify_case(case: str) -> list[dict]:
+    """Identify every run of one acceptance workbook; one row per run and parameter."""
+    truth = json.loads((DATA / f"{case}.truth.json").read_text())
+    model = true_model(load_model(ROOT / "models" / "example_bridge.toml"),
+                       truth["bridge_changes"])
+    wb = read_workbook(DATA / f"{case}.xlsx")
+    vm = truth["vehicle_model"]
+    rows = []
+    for i, run in enumerate(wb.runs):
+        res = identify_workbook_run(wb, model, run.run_id, IdentifyOptions(vehicle_model=vm),
+                                    seed=i)
+        for j, name in enumerate(res.names):
+            if name in LIMITS:
+                t = truth["truck"][name]
+                rows.append({"case": case, "run": run.run_id, "parameter": name, "truth": t,
+                             "mean": float(res.mean[j]), "std": float(res.std[j]),
+                             "lo": float(res.ci95[0, j]), "hi": float(res.ci95[1, j]),
+                             "eta": res.extra.get("learning_rate"),
+                             "fits": bool(res.diagnostics.fits)})
+    return rows
+
+
+@pytest.fixture(scope="module")
+def identified():
+    """Every case identified once (two processes: the cases are independent)."""
+    cases = MODEL1 + MODEL3
+    if not cases:
+        pytest.fail("no acceptance records in tests/identify/data (run "
+                    "tools/make_identify_records.py)")
+    per_case = Parallel(n_jobs=2)(delayed(identify_case)(c) for c in cases)
+    rows = [r for case in per_case for r in case]
+    for r in rows:
+        r["error"] = r["mean"] / r["truth"] - 1.0
+        r["z"] = (r["mean"] - r["truth"]) / r["std"]
+        r["covered"] = r["lo"] <= r["truth"] <= r["hi"]
+        print(f"{r['case']:14s} {r['run']} {r['parameter']:32s} error {100 * r['error']:7.2f} % "
+              f"z {r['z']:6.2f} covered {r['covered']} eta {r['eta']:.2f}")
+    return rows
+
+
+def _model1(rows):
+    return [r for r in rows if r["case"] in MODEL1]
+
+
+@pytest.mark.slow
+def test_enough_independent_cases():
+    """The acceptance set: at least 2 speeds x 2 lanes x several seeds (>= 20 Model-1 runs)
+    and a Model-3 case."""
+    runs = set()
+    for case in MODEL1:
+        wb = read_workbook(DATA / f"{case}.xlsx")
+        runs |= {(case, r.run_id, r.speed_kmh, r.lane_y_m) for r in wb.runs}
+    assert len(runs) >= 20
+    assert len({r[2] for r in runs}) >= 2 and len({r[3] for r in runs}) >= 2
+    assert MODEL3
+
+
+@pytest.mark.slow
+def test_model1_errors_within_the_issue_limits(identified):
+    """Sprung masses within 3 %, suspension stiffnesses within 10 %, dampers within 20 %,
+    in every Model-1 run."""
+    bad = [r for r in _model1(identified) if abs(r["error"]) > LIMITS[r["parameter"]]]
+    assert not bad, bad
+
+
+@pytest.mark.slow
+def test_every_estimate_within_three_std(identified):
+    """|mean - truth| <= 3 posterior std for every identified parameter in every case."""
+    bad = [r for r in identified if abs(r["z"]) > 3.0]
+    assert not bad, bad
+
+
+@pytest.mark.slow
+def test_interval_coverage(identified):
+    """The 95 % intervals cover the truth in at least 80 % of the (run, parameter) pairs
+    over at least 20 Model-1 runs."""
+    rows = _model1(identified)
+    assert len({(r["case"], r["run"]) for r in rows}) >= 20
+    cover = np.mean([r["covered"] for r in rows])
+    print(f"coverage of the 95 % intervals: {100 * cover:.1f} % of {len(rows)}")
+    assert cover >= 0.80
+
+
+@pytest.mark.slow
+def test_model3_suspension_stiffnesses_within_10pct(identified):
+    """Model-3: the four corner suspension stiffnesses within 10 % in every run."""
+    rows = [r for r in identified if r["case"] in MODEL3]
+    assert len(rows) == 4 * 4
+    bad = [r for r in rows if abs(r["error"]) > 0.10]
+    assert not bad, bad
