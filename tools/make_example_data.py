@@ -40,11 +40,15 @@ def write_example(name: str, out_dir: Path = ROOT / "field_data") -> tuple[Path,
     model = load_model(ROOT / "models" / f"{name}.toml")
     maker = make_independent_runs if spec.runs else None
     wb, truth = make_field_test(model, spec, run_maker=maker)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    book = out_dir / f"{name}.xlsx"
-    truth_path = out_dir / f"{name}.truth.json"
+    return write_book_and_truth(wb, truth, out_dir / f"{name}.xlsx")
+
+
+def write_book_and_truth(wb, truth: dict, book: Path) -> tuple[Path, Path]:
+    """Write the workbook ``book`` and its ``.truth.json`` beside it (each atomically)."""
+    book.parent.mkdir(parents=True, exist_ok=True)
+    truth_path = book.with_suffix(".truth.json")
     write_workbook(book, wb)
-    fd, tmp = tempfile.mkstemp(dir=out_dir, suffix=".json.tmp")
+    fd, tmp = tempfile.mkstemp(dir=book.parent, suffix=".json.tmp")
     with os.fdopen(fd, "w") as fh:
         json.dump(truth, fh, indent=2)
     os.replace(tmp, truth_path)

@@ -12,10 +12,7 @@ fine-mesh bridge is integrated directly at 2 kHz, several relaxation sweeps per 
 
 from __future__ import annotations
 
-import json
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -24,7 +21,7 @@ sys.path.insert(0, str(ROOT))
 
 from fe_update.examples.acceptance_runs import CASES, acceptance_case
 from fe_update.model import load_model
-from fe_update.workbook import write_workbook
+from tools.make_example_data import write_book_and_truth
 
 OUT = ROOT / "tests" / "identify" / "data"
 
@@ -32,14 +29,7 @@ OUT = ROOT / "tests" / "identify" / "data"
 def write_case(case, out_dir: Path = OUT) -> tuple[Path, Path]:
     model = load_model(ROOT / "models" / "example_bridge.toml")
     wb, truth = acceptance_case(model, case)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    book, truth_path = out_dir / f"{case.name}.xlsx", out_dir / f"{case.name}.truth.json"
-    write_workbook(book, wb)
-    fd, tmp = tempfile.mkstemp(dir=out_dir, suffix=".json.tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(truth, fh, indent=2)
-    os.replace(tmp, truth_path)
-    return book, truth_path
+    return write_book_and_truth(wb, truth, out_dir / f"{case.name}.xlsx")
 
 
 def main(argv: list[str]) -> int:

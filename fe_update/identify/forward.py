@@ -17,6 +17,7 @@ predict, through the VBI and the measurement chain (:mod:`.measurement`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,13 +56,34 @@ class _ModeSubset:
         return np.asarray(self._modes.vertical_at(points))[: self._n]
 
 
+def refined_mesh(model, factor: float):
+    """``model`` with ``ceil(factor x)`` shell divisions along each span and across each bay
+    (``factor`` 1: the model itself)."""
+    if factor <= 1.0:
+        return model
+    mesh = model.mesh
+    finer = mesh.model_copy(update={
+        "elements_per_span": math.ceil(factor * mesh.elements_per_span),
+        "elements_per_girder_bay": math.ceil(factor * mesh.elements_per_girder_bay)})
+    return model.model_copy(update={"mesh": finer})
+
+
 def bridge_for_chain(model, fs_hz: float, options: MeasurementOptions,
-                     damping_ratio: float | None = None, max_modes: int = 200) -> ModalBridge:
+                     damping_ratio: float | None = None, max_modes: int = 200,
+                     mesh_refinement: float = 1.0) -> ModalBridge:
     """The modal bridge of a bridge model file with every mode up to
-    ``options.max_mode_hz(fs_hz)``."""
+    ``options.max_mode_hz(fs_hz)``, from the model on a mesh ``mesh_refinement`` times finer.
+
+    Why finer: a calibrated model file's frequencies at its own mesh are higher than the
+    measured ones by the mesh's discretisation error (the calibration corrects for it,
+    Richardson, :mod:`fe_update.updating.modes`); the modes of a finer mesh carry that
+    correction (the error falls as h^2: 1 / 2.25 of it at 1.5 x) to every mode the VBI keeps,
+    not only the measured ones."""
     from fe_update.fe import modal_analysis
     from fe_update.vbi.bridge import modal_bridge_from_modes
 
+    spans_m = float(sum(model.geometry.spans_m))
+    model = refined_mesh(model, mesh_refinement)
     f_max = options.max_mode_hz(fs_hz)
     n = 24
     while True:
@@ -74,8 +96,7 @@ def bridge_for_chain(model, fs_hz: float, options: MeasurementOptions,
         raise InputError(f"the bridge has no mode below {f_max:g} Hz (1.5 x the record's "
                          f"cut-off); check the model file and sampling_rate_hz")
     ratio = model.damping.ratio if damping_ratio is None else damping_ratio
-    return modal_bridge_from_modes(_ModeSubset(modes, keep), ratio,
-                                   float(sum(model.geometry.spans_m)))
+    return modal_bridge_from_modes(_ModeSubset(modes, keep), ratio, spans_m)
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,9 @@ class IdentifyOptions(BaseModel):
     std of the weighed axle loads (smc); tyre_factor : prior range factor of the tyre
     stiffnesses (smc); approach_m : run-up on the road before the entrance (smc; at least a
     few decay times of the truck's bounce, so that it arrives moving as the road made it
-    move); contact_length_m : the tyre patch the surveyed road is averaged over (smc); prewarp :
+    move); mesh_refinement : the bridge's modes come from the model on a mesh this many times
+    finer than its file's (smc; :func:`~fe_update.identify.forward.bridge_for_chain`: the
+    mesh correction of a calibrated model); contact_length_m : the tyre patch the surveyed road is averaged over (smc); prewarp :
     pre-warp the bridge modes for the Newmark step (smc; :func:`~fe_update.identify.forward.
     prewarped`); band_hz : width of the frequency bands with their own error covariance
     (smc);
@@ -68,6 +70,7 @@ class IdentifyOptions(BaseModel):
     approach_m: float = Field(default=30.0, ge=0.0, le=200.0)
     contact_length_m: float = Field(default=0.0, ge=0.0, le=1.0)
     prewarp: bool = True
+    mesh_refinement: float = Field(default=1.5, ge=1.0, le=4.0)
     band_hz: float = Field(default=2.5, gt=0.0, le=50.0)
     adjust: bool = True
     fit_misfit: float = Field(default=0.5, gt=0.0, le=1.0)

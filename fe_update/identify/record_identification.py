@@ -101,7 +101,7 @@ def build_problem(bridge, nominal, record: PassageRecord, passage: Passage, opti
     space = parameter_space(vm, weighing_of(vm, nominal), options.prior_width,
                             options.weighing_error, options.tyre_factor)
     if not hasattr(bridge, "omega"):
-        bridge = bridge_for_chain(bridge, fs, mo)
+        bridge = bridge_for_chain(bridge, fs, mo, mesh_refinement=options.mesh_refinement)
     check_sensors(sensors_xy, bridge.length_m, record.sensor_ids)
     dt = 1.0 / (fs * mo.oversampling)
     vbi_bridge = prewarped(bridge, dt) if options.prewarp else bridge
@@ -230,7 +230,9 @@ def _choices(prob: RecordProblem, options, eta: float) -> tuple[str, ...]:
             f"{mo.antialias_fraction * fs:g} Hz (zero phase), sampled at the record's times; "
             f"{band}."),
         (f"Bridge: {prob.n_modes} FE modes (every mode up to {mo.max_mode_hz(fs):g} Hz = "
-            f"{mo.mode_cutoff_factor:g} x the cut-off), "
+            f"{mo.mode_cutoff_factor:g} x the cut-off) of the model on a mesh "
+            f"{options.mesh_refinement:g} x as fine as its file's (the mesh correction of the "
+            f"calibration), "
             f"{'pre-warped for the Newmark step' if options.prewarp else 'not pre-warped'}."),
         (f"Error model: an error covariance across the sensors per {options.band_hz:g} Hz "
             f"band (the model's discrepancy is coloured and shared by the sensors), each with "

@@ -196,13 +196,18 @@ def _verdict(bad, misfit, excess, ids) -> str:
     if not bad:
         return (f"The model fits the record: the residual RMS is at most "
                 f"{100 * misfit.max():.0f} % of the record's RMS (sensor {ids[worst]}), and "
-                f"the estimated error is {excess.min():.1f}-{excess.max():.1f} x the stated "
-                f"logger noise.")
+                f"the estimated error is {_range(excess)} x the stated logger noise.")
     listed = ", ".join(f"{s} ({100 * misfit[ids.index(s)]:.0f} %)" for s in bad)
     return (f"The model does not fit the record at {listed}: the residual there is more than "
             f"half of the measured signal, so the parameters below are the best this model "
             f"can do, not a measurement; check those sensors' positions and records, the "
             f"road profile and the bridge model.")
+
+
+def _range(x: np.ndarray) -> str:
+    """'1.2' or '1.2-3.4' (one decimal)."""
+    lo, hi = f"{x.min():.1f}", f"{x.max():.1f}"
+    return lo if lo == hi else f"{lo}-{hi}"
 
 
 def learning_rate(target: RecordTarget, z_mean: np.ndarray, cov: np.ndarray) -> float:

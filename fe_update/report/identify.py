@@ -186,7 +186,7 @@ SMC_PLOTS = {"prior_posterior.png": _plot_prior_posterior, "residuals.png": _plo
 
 def _history_tables(res: IdentificationResult) -> dict[str, pd.DataFrame]:
     """The time series sheets: progressive estimates, axle forces, accelerations."""
-    hist = {"time_s": res.time_s}
+    hist = {"time_s" if res.history_x is None else "tempering_exponent": _history_x(res)}
     for i, n in enumerate(res.names):
         hist[f"{n}_mean"] = res.history_mean[:, i]
         hist[f"{n}_std"] = res.history_std[:, i]
@@ -200,8 +200,15 @@ def _history_tables(res: IdentificationResult) -> dict[str, pd.DataFrame]:
     for j, sid in enumerate(res.sensor_ids):
         acc[f"measured_{sid}"] = res.measured_acc_m_s2[:, j]
         acc[f"predicted_{sid}"] = res.predicted_acc_m_s2[:, j]
-    return {"progressive": pd.DataFrame(hist), "axle_forces": pd.DataFrame(forces),
-            "acceleration": pd.DataFrame(acc)}
+        if res.diagnostics is not None:
+            acc[f"band95_low_{sid}"] = res.diagnostics.band[0, :, j]
+            acc[f"band95_high_{sid}"] = res.diagnostics.band[1, :, j]
+    out = {"progressive": pd.DataFrame(hist), "axle_forces": pd.DataFrame(forces),
+           "acceleration": pd.DataFrame(acc)}
+    if res.diagnostics is not None:
+        out["fit"] = pd.DataFrame([{"sensor": sid, **v} for sid, v in
+                                   res.fit_json()["sensors"].items()])
+    return out
 
 
 def _info_table(res: IdentificationResult) -> pd.DataFrame:

@@ -63,14 +63,17 @@ def case(tmp_path_factory):
 
 @pytest.mark.slow
 def test_identify_cli_writes_report_and_json(case, capsys):
-    """Reference: the truck this file's generator simulated. Exit 0, the JSON has exactly the
+    """The thesis's method (``--method bootstrap``: its truck is 6 % off its weighing, which
+    the default method takes as a constraint). Reference: the truck this file's generator
+    simulated. Exit 0, the JSON has exactly the
     agreed layout, the sprung masses come back within 5 % and the rear suspension within 10 %;
     report.xlsx / report.html / plots exist (html self-contained: images inline). The generator's
     road is the linear interpolation of the survey, hence --profile-interpolation linear."""
     folder, truth = case
     out = folder / "out"
     code = main(["identify", str(folder / "field.xlsx"), "--model", MODEL, "--run", "R1",
-                 "--particles", "1000", "--seed", "3", "--modes", str(N_MODES),
+                 "--method", "bootstrap", "--particles", "1000", "--seed", "3",
+                 "--modes", str(N_MODES),
                  "--profile-interpolation", "linear",
                  "--json", str(folder / "id.json"), "--out", str(out)])
     assert code == 0

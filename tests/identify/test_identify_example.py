@@ -15,40 +15,37 @@ import numpy as np
 import pytest
 
 from fe_update.examples.field_test import true_model
-from fe_update.identify.identification import IdentifyOptions
+from fe_update.identify.options import IdentifyOptions
 from fe_update.identify.workbook_runs import identify_workbook_run
 from fe_update.model import load_model
-from fe_update.vbi.bridge import fe_bridge
 from fe_update.workbook import read_workbook
 
 ROOT = Path(__file__).resolve().parents[2]
-TOLERANCE = {"front_sprung_mass_kg": 0.05, "rear_sprung_mass_kg": 0.05,
-             "front_suspension_N_m": 0.05, "rear_suspension_N_m": 0.05,
-             "front_suspension_damping_Ns_m": 0.15, "rear_suspension_damping_Ns_m": 0.15}
+#: issue 11's acceptance limits (relative error of the posterior mean)
+TOLERANCE = {"front_sprung_mass_kg": 0.03, "rear_sprung_mass_kg": 0.03,
+             "front_suspension_N_m": 0.10, "rear_suspension_N_m": 0.10,
+             "front_suspension_damping_Ns_m": 0.20, "rear_suspension_damping_Ns_m": 0.20}
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("run_id, seed", [("R1", 0), ("R3", 1)])
 def test_example_workbook_truck_identified(run_id, seed):
-    """Reference: the truth file's truck (Model-1: 5600 / 11400 kg sprung masses,
-    4.6e5 / 8.5e5 N/m suspensions, 1.2e4 / 1.7e4 N s/m dampers). 1000 particles, default
-    options, the workbook's surveyed profile as the road. Masses and stiffnesses within 5 %,
-    dampers within 15 %, and the 95 % interval covers the truth for at least 4 of the 6
-    parameters (measured: errors <= 1.5 %, the rear sprung mass - 0.2 % std - is the one
-    parameter whose interval misses it by ~0.5 %, from the 0.1 mm rounding of the survey)."""
+    """Reference: the truth file's truck (the example's runs come from the independent chain of
+    :mod:`fe_update.examples.independent_runs`: fine-mesh direct FE integration, DOP853 truck,
+    logger FIR, noise). Default options (tempered SMC), the true bridge's model file as the
+    calibrated model: sprung masses within 3 %, suspensions within 10 %, dampers within 20 %,
+    each within 3 posterior std of the truth."""
     truth_doc = json.loads((ROOT / "field_data" / "example_bridge.truth.json").read_text())
     truck = truth_doc["runs"]["truck"]
     bridge_model = true_model(load_model(ROOT / "models" / "example_bridge.toml"),
                               truth_doc["changes_factor"])
-    bridge = fe_bridge(bridge_model, truth_doc["runs"]["bridge_modes"])
     wb = read_workbook(ROOT / "field_data" / "example_bridge.xlsx")
-    res = identify_workbook_run(wb, bridge, run_id, IdentifyOptions(n_particles=1000),
-                                seed=seed)
-    true = np.array([truck[n] for n in res.names])
-    rel = res.mean / true - 1.0
-    print(run_id, seed, dict(zip(res.aliases, np.round(100 * rel, 2))),
-          "std %", np.round(100 * res.std / true, 2))
-    limits = np.array([TOLERANCE[n] for n in res.names])
-    assert np.all(np.abs(rel) < limits)
-    covered = (res.ci95[0] <= true) & (true <= res.ci95[1])
-    assert covered.sum() >= 4
+    res = identify_workbook_run(wb, bridge_model, run_id, IdentifyOptions(), seed=seed)
+    idx = [res.names.index(n) for n in TOLERANCE]
+    true = np.array([truck[n] for n in TOLERANCE])
+    mean, std = res.mean[idx], res.std[idx]
+    rel = mean / true - 1.0
+    print(run_id, seed, dict(zip(TOLERANCE, np.round(100 * rel, 2))),
+          "z", np.round((mean - true) / std, 2))
+    assert np.all(np.abs(rel) < np.array(list(TOLERANCE.values())))
+    assert np.all(np.abs(mean - true) <= 3 * std)

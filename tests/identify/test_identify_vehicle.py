@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from fe_update.conventions import GRAVITY_M_S2
 from fe_update.errors import ModelError
 from fe_update.identify.identification import (
     IdentifyOptions,
@@ -22,10 +23,13 @@ from tests.identify.cases import FS, MODEL1_FACTORS, errors_pct, rough_road, tru
 
 
 def simulated(bridge, speed_kmh: float, entry_s: float, road_seed: int):
-    """(nominal, truth, record, passage) of a Model-1 truck (MODEL1_FACTORS off its
-    weighing) crossing ``bridge`` with one midspan sensor and 5 % noise."""
-    nominal = nominal_vehicle(1, 4.0, 1.8, 60.0, 120.0)
-    truth = true_truck(nominal, MODEL1_FACTORS)
+    """(nominal, truth, record, passage) of a Model-1 truck (MODEL1_FACTORS off the typical
+    truck of its axle loads; the nominal vehicle is that of its weighed loads) crossing ``bridge`` with one midspan sensor and 5 % noise."""
+    truth = true_truck(nominal_vehicle(1, 4.0, 1.8, 60.0, 120.0), MODEL1_FACTORS)
+    # the identifier is told the truck's weighed axle loads (sprung + unsprung masses x g)
+    loads = [(truth[f"{a}_sprung_mass_kg"] + truth[f"{a}_unsprung_mass_kg"]) * GRAVITY_M_S2
+             / 1e3 for a in ("front", "rear")]
+    nominal = nominal_vehicle(1, 4.0, 1.8, *loads)
     road = rough_road(road_seed, bridge.length_m)
     sensors = np.array([[0.5 * bridge.length_m, 0.0]])
     t, acc = simulate_run_record(bridge, dict(type="model1", **truth), speed_kmh, 0.0, 1,

@@ -1,0 +1,36 @@
+"""The identification report of the default (SMC) method: every file, the fit sheet, the
+item-8 plots and the plain verdict (issue 11, item 8). Reference: the result object the report
+is made from (the report must say what the identification found, in its own words)."""
+
+from __future__ import annotations
+
+import json
+from html import unescape
+
+import pandas as pd
+import pytest
+
+from fe_update.report.identify import write_report
+from tests.identify.test_identify_vehicle import short_case
+
+
+def test_smc_report_has_fit_prior_posterior_and_predictive_band(tmp_path):
+    res = short_case(seed=11, method="smc")
+    write_report(res, tmp_path)
+    for name in ("report.xlsx", "report.html", "identification.json", "prior_posterior.png",
+                 "residuals.png", "acceleration_fit.png", "ess.png"):
+        assert (tmp_path / name).is_file(), name
+    sheets = pd.read_excel(tmp_path / "report.xlsx", sheet_name=None, engine="calamine")
+    fit = sheets["fit"]
+    d = res.diagnostics
+    assert list(fit["sensor"]) == list(res.sensor_ids)
+    assert list(fit["residual_rms_m_s2"]) == pytest.approx(list(d.residual_rms), rel=1e-9)
+    acc = sheets["acceleration"]
+    sid = res.sensor_ids[0]
+    assert (acc[f"band95_low_{sid}"] <= acc[f"band95_high_{sid}"]).all()
+    assert len(sheets["progressive"]) == res.ess.size
+    html = unescape((tmp_path / "report.html").read_text())
+    assert d.verdict in html and "What it assumed" in html
+    doc = json.loads((tmp_path / "identification.json").read_text())
+    assert doc["method"] == "smc" and doc["fit"]["verdict"] == d.verdict
+
