@@ -27,7 +27,9 @@ class IdentifyOptions(BaseModel):
     few decay times of the truck's bounce, so that it arrives moving as the road made it
     move); mesh_refinement : the bridge's modes come from the model on a mesh this many times
     finer than its file's (smc; :func:`~fe_update.identify.forward.bridge_for_chain`: the
-    mesh correction of a calibrated model); contact_length_m : the tyre patch the surveyed road is averaged over (smc); prewarp :
+    mesh correction of a calibrated model); contact_length_m : the tyre patch the surveyed road is averaged over (smc; default
+    0.25 m, a loaded truck tyre's contact length is 0.2-0.3 m: the wavelengths shorter than it
+    do not reach the axle, while a survey every 0.1 m holds them); prewarp :
     pre-warp the bridge modes for the Newmark step (smc; :func:`~fe_update.identify.forward.
     prewarped`); band_hz : width of the frequency bands with their own error covariance
     (smc);
@@ -68,7 +70,7 @@ class IdentifyOptions(BaseModel):
     weighing_error: float = Field(default=0.01, gt=0.0, le=0.2)
     tyre_factor: float = Field(default=1.5, gt=1.0, le=4.0)
     approach_m: float = Field(default=30.0, ge=0.0, le=200.0)
-    contact_length_m: float = Field(default=0.0, ge=0.0, le=1.0)
+    contact_length_m: float = Field(default=0.25, ge=0.0, le=1.0)
     prewarp: bool = True
     mesh_refinement: float = Field(default=1.5, ge=1.0, le=4.0)
     band_hz: float = Field(default=2.5, gt=0.0, le=50.0)

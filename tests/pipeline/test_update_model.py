@@ -148,16 +148,22 @@ def test_same_seed_gives_identical_results(modes_route, tmp_path):
 
 
 def test_identification_runs_after_updating(tmp_path):
-    """The whole job: updating, then the truck of every run. Reference: the truth file's true
-    truck. The sprung masses and suspension stiffnesses come back within 5 % on every run
-    (the dampers are reported with their wider intervals but not asserted here)."""
-    out, _ = _run(tmp_path, "all", EXAMPLE, EXAMPLE_MODEL, "--particles", "500")
+    """The whole job with default options: updating (mesh-corrected calibration), then the
+    truck of every run (default method over the calibrated model). Reference: the truth
+    file's true truck (the runs come from the independent generator). Issue 11's limits on
+    every run: sprung masses within 3 %, suspension stiffnesses within 10 %, dampers within
+    20 %."""
+    out, _ = _run(tmp_path, "all", EXAMPLE, EXAMPLE_MODEL)
     truth = _truth(EXAMPLE)["runs"]["truck"]
     summary = json.loads((out / "identification" / "summary.json").read_text())
     assert [r["run"] for r in summary["runs"]] == ["R1", "R2", "R3", "R4"]
+    limits = {"front_sprung_mass_kg": 0.03, "rear_sprung_mass_kg": 0.03,
+              "front_suspension_N_m": 0.10, "rear_suspension_N_m": 0.10,
+              "front_suspension_damping_Ns_m": 0.20, "rear_suspension_damping_Ns_m": 0.20}
     for run in summary["runs"]:
+        assert run["status"] == "identified" and not summary["failed"]
         assert (out / "identification" / run["run"] / "report.html").exists()
-        for name in ("front_sprung_mass_kg", "rear_sprung_mass_kg", "front_suspension_N_m",
-                     "rear_suspension_N_m"):
+        for name, limit in limits.items():
             got = run["parameters"][name]["mean"]
-            assert abs(got / truth[name] - 1) < 0.05, (run["run"], name, got, truth[name])
+            print(run["run"], name, f"{100 * (got / truth[name] - 1):+.2f} %")
+            assert abs(got / truth[name] - 1) < limit, (run["run"], name, got, truth[name])
