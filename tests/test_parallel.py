@@ -126,10 +126,11 @@ def test_identification_runs_on_a_cluster_equal_serial(cluster):
     wb = read_workbook(root / "field_data" / "example_bridge.xlsx")
     wb = replace(wb, runs=wb.runs[:2])
     bridge = fe_bridge(load_model(root / "models" / "example_bridge.toml"), 20)
-    options = IdentifyOptions(n_particles=150, refine=False)
-    serial = identify_all_runs(wb, bridge, options, seed=3)
-    remote = identify_all_runs(wb, bridge, options, seed=3, scheduler=cluster.scheduler_address)
-    assert len(remote) == 2
+    options = IdentifyOptions(method="bootstrap", n_particles=150, refine=False)
+    serial, none = identify_all_runs(wb, bridge, options, seed=3)
+    remote, failed = identify_all_runs(wb, bridge, options, seed=3,
+                                       scheduler=cluster.scheduler_address)
+    assert len(remote) == 2 and not none and not failed
     for a, b in zip(serial, remote):
         for field in ("mean", "std", "ci95", "predicted_acc_m_s2"):
             assert np.array_equal(getattr(a, field), getattr(b, field)), field

@@ -16,6 +16,7 @@ the generator's truth.
 from __future__ import annotations
 
 import json
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,8 @@ from fe_update.model import load_model
 from fe_update.workbook import read_workbook
 
 ROOT = Path(__file__).resolve().parents[2]
+#: where the last run's rows are kept (not an input of any test)
+RESULTS = Path(tempfile.gettempdir()) / "fe_update_identify_acceptance.json"
 DATA = Path(__file__).resolve().parent / "data"
 MODEL1 = tuple(sorted(p.stem.removesuffix(".truth") for p in DATA.glob("model1_*.truth.json")))
 MODEL3 = tuple(sorted(p.stem.removesuffix(".truth") for p in DATA.glob("model3_*.truth.json")))
@@ -49,11 +52,12 @@ def identify_case(case: str) -> list[dict]:
     wb = read_workbook(DATA / f"{case}.xlsx")
     vm = truth["vehicle_model"]
     rows = []
+    asserted = CORNERS if vm == 3 else SPRUNG + STIFF + DAMP
     for i, run in enumerate(wb.runs):
         res = identify_workbook_run(wb, model, run.run_id, IdentifyOptions(vehicle_model=vm),
                                     seed=i)
         for j, name in enumerate(res.names):
-            if name in LIMITS:
+            if name in asserted:
                 t = truth["truck"][name]
                 rows.append({"case": case, "run": run.run_id, "parameter": name, "truth": t,
                              "mean": float(res.mean[j]), "std": float(res.std[j]),
@@ -72,6 +76,7 @@ def identified():
                     "tools/make_identify_records.py)")
     per_case = Parallel(n_jobs=2)(delayed(identify_case)(c) for c in cases)
     rows = [r for case in per_case for r in case]
+    RESULTS.write_text(json.dumps(rows, indent=1))  # the figures, kept for the README
     for r in rows:
         r["error"] = r["mean"] / r["truth"] - 1.0
         r["z"] = (r["mean"] - r["truth"]) / r["std"]

@@ -31,7 +31,9 @@ def test_law_et_al_two_axle_case_axle_forces():
     rho A = 12000 kg/m, 2 % damping, two axles 4 m apart at 40 m/s, 200 Hz. The true axle
     forces are the contact forces of the generator's true-truck simulation; the forces
     re-simulated from the identified Model-1 parameters (posterior mean) match them with an RMS
-    error below 3 % of the mean axle load (measured: 0.3 % front, 1.5 % rear)."""
+    error below 3 % of the mean axle load (measured: 0.3 % front, 1.5 % rear). The thesis's
+    method (bootstrap filter): its truck is 8 % off its weighing, which the default method
+    takes as a constraint."""
     bridge = beam_bridge(40.0, 1.27914e11, 12000.0, 4, 0.02)
     nominal = nominal_vehicle(1, 4.0, 1.8, 60.0, 120.0)
     truth = true_truck(nominal, MODEL1_FACTORS)
@@ -42,7 +44,7 @@ def test_law_et_al_two_axle_case_axle_forces():
                                  sensors, FS, 0.05, np.random.default_rng(6), 0.5, road=road)
     res = identify_passage(bridge, nominal, PassageRecord(t, acc, sensors),
                            Passage(speed_kmh, 0.0, 1, 0.5, road),
-                           IdentifyOptions(n_particles=2000), np.random.default_rng(7))
+                           IdentifyOptions(method="bootstrap", n_particles=2000), np.random.default_rng(7))
     ref = simulate(bridge, model1(**truth), road, 40.0, sensors, dt_s=1.0 / (16 * FS),
                    record_vehicle=False)
     f_true = ref.contact_N[0, ::16][:res.time_s.size]

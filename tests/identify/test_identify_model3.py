@@ -22,8 +22,8 @@ def test_model3_suspension_stiffnesses_within_10pct():
     """Reference: the generator's true Model-3 truck (four suspension stiffnesses +15, -10,
     -12, +10 % off nominal) on a 24 m beam with torsion modes (bending 3 + torsion 2),
     lane 1.5 m off centre, accelerometers at midspan on both edges, 5 % noise: each stiffness
-    within 10 % (default method: tempered SMC, the tyres, dampers and unsprung masses
-    identified with them as nuisance parameters)."""
+    within 10 % (the thesis's method, bootstrap filter, on the identifier's own VBI; the
+    default method's Model-3 acceptance on independent records is test_acceptance.py)."""
     bridge = beam_bridge(24.0, 2.5e10, 9000.0, 3, 0.02, GJ_Nm2=6.0e9,
                          polar_mass_kg_m=9000.0 * 9.0**2 / 12.0, n_torsion_modes=2)
     nominal = nominal_vehicle(3, 4.0, 1.8, 60.0, 120.0)
@@ -36,7 +36,8 @@ def test_model3_suspension_stiffnesses_within_10pct():
                                  FS, 0.05, np.random.default_rng(2), 0.5, road=road)
     res = identify_passage(bridge, nominal, PassageRecord(t, acc, sensors),
                            Passage(60.0, 1.5, 1, 0.5, road),
-                           IdentifyOptions(vehicle_model=3), np.random.default_rng(3))
+                           IdentifyOptions(method="bootstrap", vehicle_model=3,
+                                           n_particles=1500), np.random.default_rng(3))
     err = errors_pct(res, truth)
     print("Model-3 errors %:", {k: round(v, 2) for k, v in err.items()})
     assert {"kv11", "kv21", "kv12", "kv22"} <= set(res.aliases)

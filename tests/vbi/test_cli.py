@@ -102,8 +102,9 @@ def test_measured_profile_from_workbook(tmp_path):
     road = prepare(scn).stepper.road
     x = sheet["chainage_m"].to_numpy()
     inside = (x >= road.x_m[0]) & (x <= road.x_m[-1])
+    left = "left_mm" if "left_mm" in sheet else "elevation_mm"  # a two-track survey: track 0
     np.testing.assert_allclose(road.elevation(0, x[inside])[0],
-                               sheet["elevation_mm"].to_numpy()[inside] * 1e-3, atol=1e-4, rtol=0)
+                               sheet[left].to_numpy()[inside] * 1e-3, atol=1e-4, rtol=0)
     assert main(["simulate", str(scn), "--out", str(tmp_path / "m")]) == 0
     cols = pd.read_csv(tmp_path / "m" / "response.csv").columns.tolist()
     assert cols == ["time_s", "disp_m_x12.0", "vel_m_s_x12.0", "acc_m_s2_x12.0",
