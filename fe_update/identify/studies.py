@@ -16,6 +16,7 @@ tests with ISO 8608 class B roughness. Tables have one row per setting (the plot
 from __future__ import annotations
 
 import time
+from typing import Literal
 
 import numpy as np
 import pandas as pd
@@ -56,6 +57,9 @@ class StudyCase(StrictModel):
     sensor_fraction: float = Field(default=0.5, gt=0, lt=1)
     prior_width: float = Field(default=0.5, gt=0, lt=1.9)
     n_particles: int = Field(default=1000, ge=10)
+    #: the thesis's studies are of its bootstrap filter (their truck is 8 % off its weighing,
+    #: which the default method takes as a constraint)
+    method: Literal["smc", "bootstrap"] = "bootstrap"
     front_axle_load_kN: float = 60.0
     rear_axle_load_kN: float = 120.0
     axle_spacing_m: float = 4.0
@@ -83,8 +87,8 @@ def run_case(case: StudyCase) -> dict:
     t, acc = simulate_run_record(bridge, dict(type="model1", **true_vehicle), case.speed_kmh,
                                  0.0, 1, sensors, case.fs_hz, case.noise_ratio,
                                  np.random.default_rng(case.seed + 1), 0.5, road=road)
-    opts = IdentifyOptions(n_particles=case.n_particles, noise_ratio=case.noise_ratio,
-                           prior_width=case.prior_width)
+    opts = IdentifyOptions(method=case.method, n_particles=case.n_particles,
+                           noise_ratio=case.noise_ratio, prior_width=case.prior_width)
     t0 = time.perf_counter()
     res = identify_passage(bridge, nominal, PassageRecord(t, acc, sensors),
                            Passage(case.speed_kmh, 0.0, 1, 0.5, road), opts,
@@ -92,6 +96,8 @@ def run_case(case: StudyCase) -> dict:
     row = {"runtime_s": time.perf_counter() - t0}
     errs = []
     for i, n in enumerate(res.names):
+        if n not in truth:  # the default method's nuisance parameters
+            continue
         e = 100.0 * (res.mean[i] / truth[n] - 1.0)
         errs.append(abs(e))
         row[f"{n}_err_pct"] = e
