@@ -179,7 +179,7 @@ def test_identification_runs_after_updating(whole_job):
     assert not _off(summary, truth, {"front_sprung_mass_kg": 0.03, "rear_sprung_mass_kg": 0.03})
 
 
-@pytest.mark.xfail(strict=False, reason="issue 11 not met here: measured R4 front suspension "
+@pytest.mark.xfail(strict=True, reason="issue 11 not met here: measured R4 front suspension "
                    "+12.2 %, R1 front damper +22 % after updating")
 def test_identified_suspensions_after_updating(whole_job):
     """Issue 11's limits on every run: suspension stiffnesses within 10 %, dampers within 20 %
