@@ -80,6 +80,8 @@ def test_a_killed_worker_is_retried_with_the_same_numbers(cluster):
         deadline = time.time() + 60
         while time.time() < deadline and not any(client.processing().values()):
             time.sleep(0.05)
+        # the kill must land while units are running, or the retry is never exercised
+        assert any(client.processing().values()), "no unit started on the cluster in 60 s"
         victim = next(iter(cluster.workers.values()))
         os.kill(victim.process.pid, signal.SIGKILL)
         thread.join(300)
