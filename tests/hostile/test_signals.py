@@ -130,12 +130,17 @@ def test_daf_with_worker_processes_stops_them(tmp_path):
 
 
 def test_sigint_in_a_single_process_command(tmp_path):
-    """SIGINT (Ctrl-C) during a long ``simulate`` batch: exit 130, nothing written."""
+    """SIGINT (Ctrl-C) during a long ``simulate`` batch: exit 130, nothing written.
+
+    The signal is sent one second into the batched passage (the hook marks its start), so
+    the case does not depend on how fast the machine reaches it."""
     out = tmp_path / "sim"
     scenario = ROOT / "scenarios" / "model1_example_bridge.toml"
-    outcome = _proc.signal_when(["-m", "fe_update", "simulate", str(scenario), "--out",
-                                 str(out), "--samples", "5000"], "", signal.SIGINT,
-                                delay_s=4.0)
+    code = _hooked("fe_update.vbi.solver", "VBIStepper.simulate", "fe_update.cli", 0)
+    outcome = _proc.signal_when([*code, "simulate", str(scenario), "--out", str(out),
+                                 "--samples", "2000"], "HOOK reached\n", signal.SIGINT,
+                                delay_s=1.0)
+    assert "HOOK reached" in outcome.stderr  # the batch had started
     _assert_interrupted(outcome, signal.SIGINT)
     _assert_nothing_else(tmp_path, [])
 
