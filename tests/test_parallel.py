@@ -114,7 +114,8 @@ def test_fe_design_points_on_a_cluster_equal_serial(cluster):
 def test_identification_runs_on_a_cluster_equal_serial(cluster):
     """The runs of a workbook's identification (two runs of the example workbook, 150
     particles, no least-squares refinement) on the cluster: every identified mean, std and
-    interval bit-identical to the serial runs (each run keeps its own seed)."""
+    interval bit-identical to the serial runs (each run keeps its own seed), and so are the
+    runs identified in two local worker processes (``update_model.py --jobs``)."""
     from dataclasses import replace
     from pathlib import Path
 
@@ -132,7 +133,9 @@ def test_identification_runs_on_a_cluster_equal_serial(cluster):
     serial, none = identify_all_runs(wb, bridge, options, seed=3)
     remote, failed = identify_all_runs(wb, bridge, options, seed=3,
                                        scheduler=cluster.scheduler_address)
-    assert len(remote) == 2 and not none and not failed
-    for a, b in zip(serial, remote):
+    local, failed_here = identify_all_runs(wb, bridge, options, seed=3, jobs=2)
+    assert len(remote) == 2 and len(local) == 2 and not none and not failed and not failed_here
+    for a, b, c in zip(serial, remote, local):
         for field in ("mean", "std", "ci95", "predicted_acc_m_s2"):
             assert np.array_equal(getattr(a, field), getattr(b, field)), field
+            assert np.array_equal(getattr(a, field), getattr(c, field)), field

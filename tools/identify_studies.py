@@ -3,7 +3,8 @@
 
 Usage: ``python tools/identify_studies.py --out DIR [--study noise sensor prior particles]
 [--particles N] [--seed S]``. Each study simulates passages of the true truck over the 25 m
-SS beam of :mod:`fe_update.identify.studies` and identifies them; it writes
+SS beam of :mod:`fe_update.identify.studies` and identifies them with the default tempered
+SMC and with the thesis's bootstrap filter; it writes
 ``DIR/studies.xlsx`` (one sheet per study), ``DIR/study_<name>.png`` and prints the tables.
 The folder is written atomically (:func:`fe_update.outputs.staged_folder`).
 """
@@ -25,7 +26,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True)
     p.add_argument("--study", nargs="+", choices=sorted(STUDIES), default=list(STUDIES))
-    p.add_argument("--particles", type=int, default=1000)
+    p.add_argument("--particles", type=int, default=None,
+                   help="particles of both methods (default: each method's own)")
     p.add_argument("--seed", type=int, default=0)
     return run_guarded(run, p.parse_args(argv))
 

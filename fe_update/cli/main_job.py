@@ -88,8 +88,10 @@ def identify_runs(workbook, model, args) -> tuple[list, list]:
     with about(args.model):
         bridge = identification_bridge(model, None, args.method)
     scheduler = scheduler_address(args.scheduler)
-    if scheduler:  # the runs' futures advance one bar
-        return identify_all_runs(workbook, bridge, options, seed, progress, scheduler=scheduler)
+    jobs = getattr(args, "jobs", 1) or 1
+    if scheduler or jobs != 1:  # the runs' futures or workers advance one bar
+        return identify_all_runs(workbook, bridge, options, seed, progress, scheduler=scheduler,
+                                 jobs=jobs)
     runs = progress.sequence("runs", len(workbook.runs))
     results = identify_all_runs(workbook, bridge, options, seed, runs)
     runs.close()

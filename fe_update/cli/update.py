@@ -36,7 +36,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="identify the modes from the 'ambient' record even if a 'modes' sheet "
                         "exists")
     p.add_argument("--jobs", type=int, default=-1,
-                   help="parallel FE runs (joblib n_jobs; -1: all cores, default)")
+                   help="parallel FE runs, and truck runs identified at once by "
+                        "update_model.py (joblib n_jobs; -1: all cores, default)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="Dask scheduler (tcp://host:8786) for the FE design runs and the "
                    "runs' identifications; default $FE_UPDATE_SCHEDULER, else this machine")

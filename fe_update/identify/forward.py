@@ -135,17 +135,20 @@ class RecordForward:
                                for i in range(0, theta.shape[0], self.chunk)])
 
     def _batch(self, theta: np.ndarray) -> np.ndarray:
-        fast = RECORD_SIGN * station_accelerations(self.stepper, self.space.vehicles(theta))
         w = self.window
+        lo = max(w.first - self.chain.half_width, 0)  # the chain reads no earlier level
+        fast = station_accelerations(self.stepper, self.space.vehicles(theta), lo)
         n_ext = w.ext.stop - w.ext.start
-        pred = self.chain.band_filter(self.chain.sample(fast, w.first, n_ext))
-        return pred[:, w.inner]
+        # the sign is applied to the samples: the chain is linear, the simulation is long
+        sampled = RECORD_SIGN * self.chain.sample(fast, w.first - lo, n_ext)
+        return self.chain.band_filter(sampled)[:, w.inner]
 
 
-def station_accelerations(stepper: VBIStepper, vehicles) -> np.ndarray:
-    """(n, n_levels, n_stations) m/s2 down + of a batch of different vehicles."""
+def station_accelerations(stepper: VBIStepper, vehicles, first: int = 0) -> np.ndarray:
+    """(n, n_levels - first, n_stations) m/s2 down + of a batch of different vehicles, from
+    level ``first`` on."""
     st = stepper.with_vehicle(vehicles)
     fast = getattr(st, "sensor_accelerations", None)
     if fast is not None:
-        return fast(1)
-    return st.simulate(record_vehicle=False).acc_m_s2
+        return fast(1, first=first)
+    return st.simulate(record_vehicle=False).acc_m_s2[:, first:]

@@ -27,7 +27,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 from scipy import signal
 from scipy.interpolate import CubicSpline
@@ -109,20 +108,22 @@ class MeasurementChain:
 
         Computed as one matrix product per group of G consecutive outputs: their inputs are
         a window of r (G - 1) + 2 h + 1 levels and the map from window to outputs is the
-        same Toeplitz block for every group (level-3 BLAS instead of a strided sum)."""
+        same Toeplitz block for every group (level-3 BLAS instead of a strided sum). The
+        products run on the levels-first layout (n_fast, s, b) in which the particle batch
+        computes ``fast`` (it hands it over seen batch first), so neither side copies the
+        whole simulation; the result is likewise a batch-first view."""
         r, h = self.options.oversampling, self.half_width
         g = GROUP
         n_groups = -(-n_obs // g)
         width = r * (g - 1) + 2 * h + 1
-        lo = first - h
-        hi = lo + r * g * (n_groups - 1) + width
-        part = fast[:, max(lo, 0):min(hi, fast.shape[1])]
-        padded = np.pad(part, ((0, 0), (max(-lo, 0), max(hi - fast.shape[1], 0)), (0, 0)))
-        x = np.moveaxis(padded, 1, 2)
-        win = sliding_window_view(x, width, axis=2)[:, :, ::r * g]  # (b, s, groups, width)
-        y = win @ self._block(g, width)  # (b, s, groups, g)
-        y = y.reshape(fast.shape[0], fast.shape[2], -1)[:, :, :n_obs]
-        return np.moveaxis(y, 1, 2)
+        n_b, n_fast, n_s = fast.shape
+        levels_first = np.moveaxis(fast, 0, -1).reshape(n_fast, n_s * n_b)
+        block_t = np.ascontiguousarray(self._block(g, width).T)  # (g, width)
+        y = np.empty((n_groups * g, n_s * n_b))
+        for k in range(n_groups):
+            lo = first - h + r * g * k
+            y[k * g:(k + 1) * g] = block_t @ _window(levels_first, lo, width)
+        return np.moveaxis(y[:n_obs].reshape(n_obs, n_s, n_b), -1, 0)
 
     def _block(self, g: int, width: int) -> np.ndarray:
         """(width, g) Toeplitz block: column i holds the reversed kernel at rows r i ..."""
@@ -137,6 +138,17 @@ class MeasurementChain:
         if self.band is None:
             return x
         return signal.sosfiltfilt(self.band, x, axis=axis)
+
+
+def _window(x: np.ndarray, lo: int, width: int) -> np.ndarray:
+    """Rows lo .. lo + width - 1 of x (n, m), rows outside x as zeros (a view inside)."""
+    if lo >= 0 and lo + width <= x.shape[0]:
+        return x[lo:lo + width]
+    out = np.zeros((width, x.shape[1]))
+    a, b = max(lo, 0), min(lo + width, x.shape[0])
+    if b > a:
+        out[a - lo:b - lo] = x[a:b]
+    return out
 
 
 def measurement_chain(fs_hz: float, offset_s: float, options: MeasurementOptions

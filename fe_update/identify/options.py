@@ -77,7 +77,7 @@ class IdentifyOptions(BaseModel):
     adjust: bool = True
     fit_misfit: float = Field(default=0.5, gt=0.0, le=1.0)
     fail_misfit: float = Field(default=0.9, gt=0.0, le=10.0)
-    smc_ess: float = Field(default=0.5, gt=0.05, lt=1.0)
+    smc_ess: float = Field(default=0.3, gt=0.05, lt=1.0)
     ess_threshold: float = Field(default=0.5, gt=0.0, le=1.0)
     discount: float = Field(default=0.95, gt=1.0 / 3.0, le=1.0)
     noise_ratio: float = Field(default=0.05, gt=0.0, lt=1.0)

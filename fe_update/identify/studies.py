@@ -9,8 +9,15 @@ record with the same true parameters, giving a table of errors versus the truth:
 - ``particles``  : number of particles.
 
 The base case (:class:`StudyCase`) is the 25 m simply supported beam of the identification
-tests with ISO 8608 class B roughness. Tables have one row per setting (the plots are drawn by
-:mod:`fe_update.report.identify_studies`).
+tests with ISO 8608 class B roughness. Every setting is identified by both methods, the
+default tempered SMC (``smc``) beside the thesis's bootstrap particle filter (``bootstrap``),
+on the same record: tables have one row per setting and method (the plots are drawn by
+:mod:`fe_update.report.identify_studies`, one panel per method).
+
+The weighing: ``bootstrap`` centres its prior on the nominal truck, whose sprung masses are
+8 % and 7 % off the true ones (the thesis's studies); ``smc`` takes the weighed axle loads as
+its constraint, so it is given the loads of the true truck (what a weighbridge measures), with
+the same nominal suspensions and dampers.
 """
 
 from __future__ import annotations
@@ -38,6 +45,9 @@ from fe_update.vbi import build_road, iso8608_profiles
 TRUE_FACTORS = {"front_sprung_mass_kg": 1.08, "rear_sprung_mass_kg": 0.93,
                 "front_suspension_N_m": 1.20, "rear_suspension_N_m": 0.85,
                 "front_suspension_damping_Ns_m": 0.90, "rear_suspension_damping_Ns_m": 1.15}
+MASSES = ("front_sprung_mass_kg", "rear_sprung_mass_kg")
+#: the methods every study compares, the default first
+METHODS = ("smc", "bootstrap")
 
 
 #: the 25 m simply supported beam of the identification tests
@@ -56,10 +66,9 @@ class StudyCase(StrictModel):
     noise_ratio: float = Field(default=0.05, gt=0, lt=1)
     sensor_fraction: float = Field(default=0.5, gt=0, lt=1)
     prior_width: float = Field(default=0.5, gt=0, lt=1.9)
-    n_particles: int = Field(default=1000, ge=10)
-    #: the thesis's studies are of its bootstrap filter (their truck is 8 % off its weighing,
-    #: which the default method takes as a constraint)
-    method: Literal["smc", "bootstrap"] = "bootstrap"
+    #: particles of each method (None: the method's default, 400 smc and 1000 bootstrap)
+    n_particles: int | None = Field(default=None, ge=10)
+    method: Literal["smc", "bootstrap"] = "smc"
     front_axle_load_kN: float = 60.0
     rear_axle_load_kN: float = 120.0
     axle_spacing_m: float = 4.0
@@ -83,6 +92,8 @@ def run_case(case: StudyCase) -> dict:
     g = np.random.default_rng(case.seed)
     road = build_road(x, None, iso8608_profiles(x, case.roughness_class, g, 1,
                                                 band=(0.05, 2.0)), None, 1)
+    if case.method == "smc":  # weighed: the loads of the true truck (module docstring)
+        nominal = dict(nominal, **{k: truth[k] for k in MASSES})
     sensors = np.array([[case.sensor_fraction * span_m, 0.0]])
     t, acc = simulate_run_record(bridge, dict(type="model1", **true_vehicle), case.speed_kmh,
                                  0.0, 1, sensors, case.fs_hz, case.noise_ratio,
@@ -93,7 +104,7 @@ def run_case(case: StudyCase) -> dict:
     res = identify_passage(bridge, nominal, PassageRecord(t, acc, sensors),
                            Passage(case.speed_kmh, 0.0, 1, 0.5, road), opts,
                            np.random.default_rng(case.seed + 2))
-    row = {"runtime_s": time.perf_counter() - t0}
+    row = {"runtime_s": time.perf_counter() - t0, "particles": opts.particles}
     errs = []
     for i, n in enumerate(res.names):
         if n not in truth:  # the default method's nuisance parameters
@@ -116,14 +127,17 @@ STUDIES = {
 }
 
 
-def run_study(name: str, base: StudyCase | None = None, settings=None) -> pd.DataFrame:
-    """One study: a table with one row per setting of the varied factor."""
+def run_study(name: str, base: StudyCase | None = None, settings=None,
+              methods=METHODS) -> pd.DataFrame:
+    """One study: a table with one row per setting of the varied factor and method (the
+    same record for both methods: the record's seeds are the case's)."""
     if name not in STUDIES:
         raise ValueError(f"study {name!r}: expected one of {sorted(STUDIES)}")
     field, default, _ = STUDIES[name]
     base = base or StudyCase()
     rows = []
     for value in settings or default:
-        case = base.model_copy(update={field: value})
-        rows.append({field: value, **run_case(case)})
+        for method in methods:
+            case = base.model_copy(update={field: value, "method": method})
+            rows.append({field: value, "method": method, **run_case(case)})
     return pd.DataFrame(rows)

@@ -47,7 +47,7 @@ class SMCOptions(BaseModel):
     max_moves: int = Field(default=8, ge=1, le=100)
     imh_inflation: float = Field(default=1.2, ge=1.0, le=5.0)
     imh_min_acceptance: float = Field(default=0.2, ge=0.0, le=1.0)
-    renewed: float = Field(default=0.8, gt=0.0, le=1.0)
+    renewed: float = Field(default=0.6, gt=0.0, le=1.0)
     max_stages: int = Field(default=200, ge=1)
     final_moves: int = Field(default=2, ge=0, le=50)
 
@@ -115,6 +115,7 @@ class TemperedSMC:
         self.summary = summary or (lambda z: z)
         self.scale = None
         self.n_eval = 0
+        self.imh_rate = 0.25  # acceptance of the last independent move (a first guess)
 
     def run(self, z0: np.ndarray, rng: np.random.Generator, final: float = 1.0) -> SMCResult:
         """Temper from the prior draws z0 (N, p) (internal coordinates) to ``final``."""
@@ -194,9 +195,16 @@ class TemperedSMC:
 
     def _move(self, cloud, lam, mean, cov, rng, least):
         """MH moves at exponent lam, at least ``least`` of them (module docstring); returns
-        (cloud, moves, acceptance). The first move is an independent proposal; while its
+        (cloud, moves, acceptance). The first moves are independent proposals; while their
         acceptance rate stays above ``imh_min_acceptance`` every move is one, otherwise the
-        moves alternate with random-walk steps."""
+        moves alternate with random-walk steps.
+
+        Independent proposals do not depend on the particles' current points, so a run of
+        them is drawn and evaluated in ONE batched call (N x k passages) and then accepted
+        or rejected one move after the other: the same Markov chain as k separate moves, at
+        the cost of one call (the per-step overhead of the batched VBI is shared by k N
+        members). k is the number of moves that the last acceptance rate predicts for the
+        renewal target."""
         n, p = cloud.z.shape
         chol = np.linalg.cholesky(cov + 1e-12 * np.trace(cov) / p * np.eye(p))
         inv_chol = np.linalg.inv(chol)
@@ -204,36 +212,70 @@ class TemperedSMC:
         walked, fresh = np.zeros(n), np.zeros(n, bool)
         rates, imh_ok = [], True
         moves = 0
-        for moves in range(1, self.options.max_moves + 1):
-            independent = imh_ok or moves % 2 == 1
-            cloud, accepted, jump = self._mh_step(cloud, lam, chol, imh, independent, rng)
-            rates.append(accepted.mean())
+        while moves < self.options.max_moves:
+            independent = imh_ok or moves % 2 == 0
             if independent:
-                fresh |= accepted
-                imh_ok = imh_ok and accepted.mean() >= self.options.imh_min_acceptance
+                k = self._imh_run_length(least - moves, self.options.max_moves - moves, imh_ok)
+                props = self._independent_proposals(imh, n, k, rng)
             else:
-                walked += np.sum((jump @ inv_chol.T) ** 2, axis=1)
-                self.scale *= float(np.exp(accepted.mean() - 0.234))
+                props = [self._walk_proposal(cloud, chol, rng)]
+            for prop in props:
+                cloud, accepted, jump = self._mh_accept(cloud, lam, prop, rng)
+                moves += 1
+                rates.append(accepted.mean())
+                if independent:
+                    fresh |= accepted
+                    imh_ok = imh_ok and accepted.mean() >= self.options.imh_min_acceptance
+                    self.imh_rate = float(accepted.mean())
+                else:
+                    walked += np.sum((jump @ inv_chol.T) ** 2, axis=1)
+                    self.scale *= float(np.exp(accepted.mean() - 0.234))
             if moves >= least and np.mean(fresh | (walked >= p)) >= self.options.renewed:
                 break
         return cloud, moves, float(np.mean(rates)) if rates else 0.0
 
-    def _mh_step(self, cloud, lam, chol, imh, independent, rng):
+    def _imh_run_length(self, least: int, most: int, imh_ok: bool) -> int:
+        """Independent moves to draw at once: the number after which a fraction ``renewed``
+        of the particles has taken one at the last acceptance rate a, (1 - a)^k <= 1 -
+        renewed (one while they alternate with random walks), within [least, most]."""
+        if not imh_ok:
+            return 1
+        a = min(max(self.imh_rate, 0.05), 0.95)
+        k = int(np.ceil(np.log(1.0 - self.options.renewed) / np.log(1.0 - a) - 1e-9))
+        return int(min(max(k, least, 1), most))
+
+    def _independent_proposals(self, imh, n: int, k: int, rng) -> list:
+        """k proposals per particle from the fitted Gaussian, evaluated in one call: a list
+        of k (z, log prior, log likelihood, log q(current) - log q(z) part) tuples."""
+        mean, c = imh
+        z = mean + rng.standard_normal((k * n, mean.size)) @ c.T
+        lp, ll = self._log_target_parts(z)
+        log_q = -_gauss_log(z, mean, c)
+        return [(z[i * n:(i + 1) * n], lp[i * n:(i + 1) * n], ll[i * n:(i + 1) * n],
+                 log_q[i * n:(i + 1) * n], imh) for i in range(k)]
+
+    def _walk_proposal(self, cloud, chol, rng):
         n, p = cloud.z.shape
-        eps = rng.standard_normal((n, p))
-        if independent:
-            mean, c = imh
-            prop = mean + eps @ c.T
-            log_q = _gauss_log(cloud.z, mean, c) - _gauss_log(prop, mean, c)
-        else:
-            prop = cloud.z + self.scale * eps @ chol.T
-            log_q = np.zeros(n)
-        lp = self.target.log_prior(prop)
+        z = cloud.z + self.scale * rng.standard_normal((n, p)) @ chol.T
+        lp, ll = self._log_target_parts(z)
+        return z, lp, ll, np.zeros(n), None
+
+    def _log_target_parts(self, z):
+        """Log prior and log likelihood (-inf outside the prior) of z (m, p), one call."""
+        lp = self.target.log_prior(z)
         inside = np.isfinite(lp)
-        ll = np.full(n, -np.inf)
+        ll = np.full(z.shape[0], -np.inf)
         if np.any(inside):
-            ll[inside] = self.target.log_lik(self.target.evaluate(prop[inside]))
+            ll[inside] = self.target.log_lik(self.target.evaluate(z[inside]))
             self.n_eval += int(inside.sum())
+        return lp, ll
+
+    def _mh_accept(self, cloud, lam, proposal, rng):
+        """One MH accept / reject of an evaluated proposal (z, lp, ll, -log q(z), imh)."""
+        prop, lp, ll, log_q, imh = proposal
+        if imh is not None:  # independent: q(current) enters too
+            log_q = log_q + _gauss_log(cloud.z, imh[0], imh[1])
+        n = cloud.z.shape[0]
         log_a = lam * (ll - cloud.log_lik) + lp - cloud.log_prior + log_q
         accept = np.log(rng.random(n)) < np.where(np.isfinite(log_a), log_a, -np.inf)
         jump = np.where(accept[:, None], prop - cloud.z, 0.0)

@@ -171,7 +171,7 @@ def _identify_run(shared, job):
 
 
 def identify_all_runs(wb, bridge, options: IdentifyOptions, seed: int = 0,
-                      progress=None, scheduler: str | None = None
+                      progress=None, scheduler: str | None = None, jobs: int = 1
                       ) -> tuple[list, list[RunFailure]]:
     """Identify the truck of every run of ``wb`` over ``bridge`` (see
     :func:`identify_workbook_run`); one run that cannot be identified (bad run data, a
@@ -181,24 +181,26 @@ def identify_all_runs(wb, bridge, options: IdentifyOptions, seed: int = 0,
     IdentificationResult` per identified run, each with its own seed (``seed`` + run
     index) so runs are reproducible one by one, and one :class:`RunFailure` per other run.
     ``progress`` (optional, :class:`fe_update.progress.Progress`) is told each run;
-    ``scheduler`` (a Dask scheduler address) identifies the runs on that cluster, with the
-    same numbers.
+    ``scheduler`` (a Dask scheduler address) identifies the runs on that cluster, and
+    ``jobs`` > 1 (or -1: every core) in that many local worker processes, with the same
+    numbers.
     """
-    jobs = [(run.run_id, seed + i) for i, run in enumerate(wb.runs)]
+    units = [(run.run_id, seed + i) for i, run in enumerate(wb.runs)]
     what = f"({options.particles} particles, Model-{options.vehicle_model})"
-    if scheduler:
+    if scheduler or (jobs != 1 and len(units) > 1):
         from fe_update.parallel import map_units
 
+        where = f"on {scheduler}" if scheduler else "in worker processes"
         if progress is not None:
-            progress.stage(f"identifying the trucks of {len(jobs)} runs on {scheduler} {what}",
-                           total=len(jobs))
-        outcomes = map_units(_identify_run, jobs, shared=(wb, bridge, options),
-                             scheduler=scheduler, progress=progress)
+            progress.stage(f"identifying the trucks of {len(units)} runs {where} {what}",
+                           total=len(units))
+        outcomes = map_units(_identify_run, units, shared=(wb, bridge, options),
+                             scheduler=scheduler, jobs=jobs, progress=progress)
     else:
         outcomes = []
-        for job in jobs:
+        for unit in units:
             if progress is not None:
-                progress.stage(f"identifying the truck of run {job[0]} {what}")
-            outcomes.append(_identify_run((wb, bridge, options), job))
+                progress.stage(f"identifying the truck of run {unit[0]} {what}")
+            outcomes.append(_identify_run((wb, bridge, options), unit))
     failures = [o for o in outcomes if isinstance(o, RunFailure)]
     return [o for o in outcomes if not isinstance(o, RunFailure)], failures

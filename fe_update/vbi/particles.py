@@ -22,11 +22,13 @@ benchmarks/vbi_particle_batch.py).
   kept as real 2x2 blocks (a complex pair, or two real multipliers of overdamped modes).
 - Per step and member, the contact forces solve the step loop's symmetric positive definite
   capacitance system (n_wheels unknowns: tyre and suspension compliance plus the deck's
-  ``phi D^-1 phi^T``), elementwise over the batch.
+  ``phi D^-1 phi^T``). This per-level recursion is compiled with numba (:func:`_wheel_forces`):
+  it is sequential in time and holds a few values per member, so as numpy calls it would
+  cost their overhead, not their arithmetic.
 
 Arrays of the block loop have the batch axis LAST (contiguous rows of n_batch values, the
-fast layout for the per-member elementwise work); the result is returned batch first. Cost per
-step: about 15 operations on (n_wheels or 2 nv, n_batch) arrays; per block a few products of
+fast layout of the block products); the result is returned batch first. Cost per
+step and member: about 100 flops in the compiled recursion; per block a few products of
 (., 2 n_modes) or (., block n_wheels) by n_batch columns. Limits: tyre dampers (c_c != 0) and
 vehicles without DOFs use the step loop, and so does a batch with a (nearly) defective vehicle
 (critically damped: eigenvector condition number above 1e8), whose modal coordinates would
@@ -37,6 +39,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from fe_update.vbi.integrators import Integrator, Recording, StepLoop
@@ -45,6 +48,8 @@ from fe_update.vbi.system import GAMMA, CoupledSystem
 
 BLOCK = 32  # Newmark steps per block of bridge kernels (24-48 cost the same)
 _MAX_CONDITION = 1e8
+#: bytes of block kernels kept per passage for the next batch (the rest is rebuilt per call)
+CACHE_BYTES = 256 * 2**20
 
 
 @dataclass(frozen=True)
@@ -86,31 +91,6 @@ class BridgeKernels:
         left = np.linalg.inv(V)[rows, pick]
         return cls(A, b, Ab_pow, w[rows, pick], V[rows, :, pick], left,
                    np.einsum("mi,mi->m", left, b))
-
-
-def spd_solve(C: np.ndarray, v: np.ndarray, shift: np.ndarray, out: np.ndarray) -> None:
-    """x with (C + shift) x = v into out, for a stack of small symmetric positive definite
-    systems stored matrix axes FIRST: C (n, n, m), shift (n, n) common, v and out (n, m).
-    Gaussian elimination without pivoting, elementwise over the stack (stable for SPD
-    matrices: its pivots are those of the Cholesky factorisation, all positive): for n of a
-    few, far faster than one LAPACK call per system; n = 2 by Cramer's rule."""
-    n = C.shape[0]
-    if n == 2:
-        c00, c01, c11 = C[0, 0] + shift[0, 0], C[0, 1] + shift[0, 1], C[1, 1] + shift[1, 1]
-        det = c00 * c11
-        det -= c01 * c01
-        np.multiply(c11, v[0], out=out[0])
-        out[0] -= c01 * v[1]
-        np.multiply(c00, v[1], out=out[1])
-        out[1] -= c01 * v[0]
-        out /= det
-        return
-    M = np.concatenate([C + shift[..., None], v[:, None]], axis=1)  # (n, n + 1, m)
-    for p in range(n):
-        for i in range(p + 1, n):
-            M[i, p:] -= (M[i, p] / M[p, p]) * M[p, p:]
-    for p in range(n - 1, -1, -1):
-        out[p] = (M[p, n] - np.einsum("jm,jm->m", M[p, p + 1 : n], out[p + 1 :])) / M[p, p]
 
 
 def _pair_blocks(s: np.ndarray):
@@ -247,6 +227,42 @@ def _block_bridge(kern: BridgeKernels, phi: np.ndarray, ps: np.ndarray, out_leve
     return G, H, M, powers[L]
 
 
+@dataclass(frozen=True)
+class BlockKernels:
+    """The bridge's kernels of every block of one passage (:func:`_block_bridge`), common to
+    every batch of vehicles over it: they depend on the modes, the time step and the wheel
+    positions, not on the vehicle parameters. Built on first use and kept in the system's
+    modal block (``ModalBlock.cache``) up to :data:`CACHE_BYTES`, so that the many batches
+    of an identification over one passage build them once."""
+
+    kern: BridgeKernels
+    phi: np.ndarray
+    station_phi: np.ndarray
+    store: dict
+
+    @classmethod
+    def of(cls, system: CoupledSystem, levels: np.ndarray) -> BlockKernels:
+        key = ("particle-blocks", BLOCK, levels.size, int(levels[0]) if levels.size else 0,
+               int(levels[1] - levels[0]) if levels.size > 1 else 0)
+        cache = system.modal.cache
+        if key not in cache:
+            cache[key] = {"kern": BridgeKernels.of(system, BLOCK), "blocks": {}, "bytes": 0}
+        entry = cache[key]
+        return cls(entry["kern"], system.passage.phi, system.passage.station_phi, entry)
+
+    def at(self, k0: int, ks: np.ndarray, out_levels: np.ndarray):
+        """The kernels of the block of levels ks (after level k0)."""
+        blocks = self.store["blocks"]
+        if k0 in blocks:
+            return blocks[k0]
+        parts = _block_bridge(self.kern, self.phi[ks], self.station_phi, out_levels)
+        size = sum(a.nbytes for a in parts)
+        if self.store["bytes"] + size <= CACHE_BYTES:
+            blocks[k0] = parts
+            self.store["bytes"] += size
+        return parts
+
+
 class ParticleBatch(Integrator):
     """Station accelerations of a batch of different vehicles (module docstring). The full
     whole-passage response (:meth:`record`) is the step loop's."""
@@ -259,28 +275,30 @@ class ParticleBatch(Integrator):
         veh = self.system.vehicle
         return veh.n_dof > 0 and not np.any(veh.contact_c_Ns_m)
 
-    def accelerations(self, every: int = 1, members: int | None = None) -> np.ndarray:
-        """(n_batch, n_levels, n_stations) m/s2, down +, at the levels 0, every, 2 every, ...
-        (n_levels = (n_steps - 1) // every + 1), batch first (a transposed view of the
-        block loop's array); members: batch members per pass (default all)."""
+    def accelerations(self, every: int = 1, members: int | None = None, first: int = 0
+                      ) -> np.ndarray:
+        """(n_batch, n_levels, n_stations) m/s2, down +, at the levels first, first + every,
+        ... (n_levels = (n_steps - 1 - first) // every + 1), batch first (a transposed view
+        of the block loop's array); members: batch members per pass (default all)."""
         s = self.system
-        levels = np.arange(0, s.passage.n_steps, int(every))
+        levels = np.arange(int(first), s.passage.n_steps, int(every))
         if not self.fast_path():
             return self._by_steps(levels)
         step = members or s.n_batch
-        kern = BridgeKernels.of(s, BLOCK)
+        blocks = BlockKernels.of(s, levels)
         with blas_controller().limit(limits=1, user_api="blas"):
-            parts = [self._run(kern, np.arange(i, min(i + step, s.n_batch)), levels)
+            parts = [self._run(blocks, np.arange(i, min(i + step, s.n_batch)), levels)
                      for i in range(0, s.n_batch, step)]
         if any(p is None for p in parts):
             return self._by_steps(levels)
-        return np.concatenate(parts, axis=0)
+        # one part is returned as the block loop's array seen batch first (no copy)
+        return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=0)
 
     def _by_steps(self, levels: np.ndarray) -> np.ndarray:
         acc = StepLoop(self.system).simulate(record_vehicle=False).acc_m_s2
         return acc[:, levels]
 
-    def _run(self, kern: BridgeKernels, idx: np.ndarray, levels: np.ndarray):
+    def _run(self, blocks: BlockKernels, idx: np.ndarray, levels: np.ndarray):
         """Accelerations (n_idx, n_levels, n_st) of members idx by the block loop, or None
         when a vehicle's modal coordinates are ill-conditioned."""
         s = self.system.take(idx) if idx.size != self.system.n_batch else self.system
@@ -288,7 +306,7 @@ class ParticleBatch(Integrator):
         modes = VehicleModes.of(s)
         if not np.all(modes.condition < _MAX_CONDITION):
             return None
-        state = _initial(s, modes, kern)
+        state = _initial(s, modes, blocks.kern)
         acc = np.empty((levels.size, p.station_phi.shape[0], idx.size))
         acc[levels == 0] = 0.0  # static equilibrium: q'' = 0
         k = np.ascontiguousarray(s.wheels.k_c.T)
@@ -296,13 +314,12 @@ class ParticleBatch(Integrator):
         start = _run_up_levels(p.phi, state["xi"])
         if start:
             _vehicles_alone(state, modes, k, road[1 : start + 1])
-            acc[(levels >= 1) & (levels <= start)] = 0.0  # the bridge is still at rest
+            acc[slice(*np.searchsorted(levels, [1, start + 1]))] = 0.0  # bridge at rest
         for k0 in range(start, p.n_steps - 1, BLOCK):
             ks = np.arange(k0 + 1, min(k0 + 1 + BLOCK, p.n_steps))
-            want = (levels >= ks[0]) & (levels <= ks[-1])
-            bridge = _block_bridge(kern, p.phi[ks], p.station_phi, levels[want] - k0)
-            acc[want] = _advance(state, modes, bridge, s.modal.S_deck[ks], k, road[ks],
-                                 acc.shape[1])
+            want = slice(*np.searchsorted(levels, [ks[0], ks[-1] + 1]))  # levels ascend
+            acc[want] = _advance(state, modes, blocks.at(k0, ks, levels[want] - k0),
+                                 s.modal.S_deck[ks], k, road[ks], acc.shape[1])
         return acc.transpose(2, 0, 1)  # members first (a view: no copy of the record)
 
 
@@ -362,31 +379,105 @@ def _advance(state: dict, modes: VehicleModes, bridge, S, k, r, n_st: int) -> np
     under the wheels. Per level: the vehicles' predicted Rinv k A v (tyre input of the level
     not yet applied) and the deck's predicted deflection d under the wheels give the contact
     forces by (Rinv + S) f = Rinv (P + k A v) - u, u = d - r; then the wheel inputs
-    g = k (u + S f) move the vehicles' coordinates. Returns the station accelerations of the
-    block's output levels (n_out, n_st, n_b)."""
+    g = k (u + S f) move the vehicles' coordinates (:func:`_wheel_forces`). Returns the
+    station accelerations of the block's output levels (n_out, n_st, n_b)."""
     G, H, M, lam_L = bridge
     xi, P = state["xi"], state["blocks"]
     nm, nb = xi.shape[1:]
     L, nw = S.shape[0], S.shape[-1]
     free = G @ xi.reshape(2 * nm, nb)
-    d_free = free[: L * nw].reshape(L, nw, nb)
     F = np.empty((L * nw, nb))
-    u, v = np.empty((nw, nb)), np.empty((nw, nb))
-    for j in range(L):
-        np.einsum("wcib,cib->wb", modes.rows, P, out=v)
-        np.subtract(d_free[j], r[j], out=u)
-        if j:
-            u += H[j, :, : j * nw] @ F[: j * nw]
-        v += modes.RinvP
-        v -= u
-        f = F[j * nw : (j + 1) * nw]
-        spd_solve(modes.Rinv, v, S[j], out=f)
-        u += S[j] @ f
-        u *= k
-        P = np.einsum("cdib,dib->cib", modes.R, P)
-        P += np.einsum("ciwb,wb->cib", modes.B2, u)
-    state["blocks"] = P
+    _wheel_forces(free[: L * nw].reshape(L, nw, nb), r, H, S, modes.rows, P, modes.RinvP,
+                  modes.Rinv, k, modes.R, modes.B2, F)
     out = M @ F
     xc = (xi[0] + 1j * xi[1]) * lam_L[:, None] + (out[:nm] + 1j * out[nm : 2 * nm])
     state["xi"] = np.stack([xc.real, xc.imag])
     return (free[L * nw :] + out[2 * nm :]).reshape(-1, n_st, nb)
+
+
+@numba.njit(cache=True, nogil=True)
+def _wheel_forces(d_free, r, H, S, rows, P, RinvP, Rinv, k, R, B2, F):  # pragma: no cover
+    """The per-level recursion of one block (:func:`_advance`): contact forces F (L nw,
+    n_b) into F, the vehicles' block coordinates P (2, nv, n_b) advanced in place. Compiled
+    (numba): the recursion is sequential in time and its arrays hold a few values per
+    member, so as numpy calls it costs their overhead (about 15 calls of ~2 us per level),
+    not their arithmetic (about 100 flops per member and level). Every inner loop runs over
+    the members (contiguous, so that it vectorises). The contact system (Rinv + S_j) f = v
+    is solved by Gaussian elimination without pivoting (its matrix is symmetric positive
+    definite: the pivots are those of Cholesky)."""
+    L, nw, nb = d_free.shape
+    nv = P.shape[1]
+    road = r.shape[2] > 1
+    u, v, f = np.empty((nw, nb)), np.empty((nw, nb)), np.empty((nw, nb))
+    A = np.empty((nw, nw, nb))
+    m = np.empty(nb)
+    for j in range(L):
+        for w in range(nw):
+            for b in range(nb):
+                u[w, b] = d_free[j, w, b] - r[j, w, b if road else 0]
+            for q in range(j * nw):  # deflection from the block's earlier wheel forces
+                h = H[j, w, q]
+                for b in range(nb):
+                    u[w, b] += h * F[q, b]
+            for b in range(nb):
+                v[w, b] = RinvP[w, b] - u[w, b]
+            for c in range(2):
+                for i in range(nv):
+                    for b in range(nb):
+                        v[w, b] += rows[w, c, i, b] * P[c, i, b]
+            for x in range(nw):
+                s_wx = S[j, w, x]
+                for b in range(nb):
+                    A[w, x, b] = Rinv[w, x, b] + s_wx
+        _solve_contact(A, v, f, m)
+        for w in range(nw):  # wheel inputs g = k (u + S f), kept in u
+            for x in range(nw):
+                s_wx = S[j, w, x]
+                for b in range(nb):
+                    u[w, b] += s_wx * f[x, b]
+            for b in range(nb):
+                F[j * nw + w, b] = f[w, b]
+                u[w, b] *= k[w, b]
+        _advance_vehicles(P, R, B2, u)
+
+
+@numba.njit(cache=True, nogil=True)
+def _solve_contact(A, v, f, m):  # pragma: no cover
+    """f with A f = v for a stack of SPD systems A (nw, nw, n_b) (A and v are overwritten;
+    m (n_b,) scratch): Gaussian elimination without pivoting, members innermost."""
+    nw, nb = v.shape
+    for p in range(nw):
+        for i in range(p + 1, nw):
+            for b in range(nb):
+                m[b] = A[i, p, b] / A[p, p, b]
+            for x in range(p, nw):
+                for b in range(nb):
+                    A[i, x, b] -= m[b] * A[p, x, b]
+            for b in range(nb):
+                v[i, b] -= m[b] * v[p, b]
+    for p in range(nw - 1, -1, -1):
+        for b in range(nb):
+            f[p, b] = v[p, b]
+        for x in range(p + 1, nw):
+            for b in range(nb):
+                f[p, b] -= A[p, x, b] * f[x, b]
+        for b in range(nb):
+            f[p, b] /= A[p, p, b]
+
+
+@numba.njit(cache=True, nogil=True)
+def _advance_vehicles(P, R, B2, g):  # pragma: no cover
+    """P <- R P + B2 g in place: the vehicles' block coordinates P (2, nv, n_b) over one
+    level, block maps R (2, 2, nv, n_b), wheel inputs g (nw, n_b) through B2 (2, nv, nw,
+    n_b)."""
+    nv, nb = P.shape[1], P.shape[2]
+    nw = g.shape[0]
+    for i in range(nv):
+        for b in range(nb):
+            a0, a1 = P[0, i, b], P[1, i, b]
+            n0 = R[0, 0, i, b] * a0 + R[0, 1, i, b] * a1
+            n1 = R[1, 0, i, b] * a0 + R[1, 1, i, b] * a1
+            for w in range(nw):
+                n0 += B2[0, i, w, b] * g[w, b]
+                n1 += B2[1, i, w, b] * g[w, b]
+            P[0, i, b], P[1, i, b] = n0, n1

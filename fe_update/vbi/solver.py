@@ -198,12 +198,13 @@ class VBIStepper:
         integrator = choose_integrator(self.system, method)
         return integrator.simulate(record_vehicle, record_modal)
 
-    def sensor_accelerations(self, every: int = 1, members: int | None = None) -> np.ndarray:
+    def sensor_accelerations(self, every: int = 1, members: int | None = None,
+                             first: int = 0) -> np.ndarray:
         """Station accelerations (n_batch, n_levels, n_stations) m/s2, down +, at the levels
-        0, every, 2 every, ... of a batch of DIFFERENT vehicles (particles), by
+        first, first + every, ... of a batch of DIFFERENT vehicles (particles), by
         :class:`~fe_update.vbi.particles.ParticleBatch` (within round-off of the step loop);
         members: batch members per pass."""
-        return ParticleBatch(self.system).accelerations(every, members)
+        return ParticleBatch(self.system).accelerations(every, members, first)
 
 
 def simulate(

@@ -28,7 +28,7 @@ n = n_modes + nv); :class:`StateLayout` names its slices.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -156,12 +156,18 @@ class StateLayout:
 class ModalBlock:
     """The bridge's part of the Newmark system, common to the batch: kb = Omega^2, cb = 2 zeta
     Omega, D = a0 + a1 cb + kb (n_modes,) and the deck compliance under the wheels
-    S_deck = phi D^-1 phi^T (n_steps, n_wheels, n_wheels)."""
+    S_deck = phi D^-1 phi^T (n_steps, n_wheels, n_wheels).
+
+    ``cache``: integrators' kernels that depend on the bridge, the time grid and the wheel
+    positions but not on the vehicle parameters (the particle batch's block kernels), kept
+    for every system that shares this block (:meth:`CoupledSystem.with_vehicle` and
+    :meth:`~CoupledSystem.take` reuse it, as they reuse the deck ordinates)."""
 
     kb: np.ndarray
     cb: np.ndarray
     D: np.ndarray
     S_deck: np.ndarray
+    cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def of(cls, bridge: ModalBridge, passage: Passage, c: NewmarkConstants) -> ModalBlock:

@@ -105,8 +105,8 @@ def test_enough_independent_cases():
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="issue 11 not fully met: measured over 20 runs, sprung "
-                   "masses 40/40 within 3 % (max 2.6 %), suspensions 38/40 within 10 % (max "
-                   "16.9 %), dampers 38/40 within 20 % (max 25.3 %)")
+                   "masses 40/40 within 3 % (max 2.6 %), suspensions 37/40 within 10 % (max "
+                   "15.5 %), dampers 38/40 within 20 % (max 23.5 %)")
 def test_model1_errors_within_the_issue_limits(identified):
     """Sprung masses within 3 %, suspension stiffnesses within 10 %, dampers within 20 %,
     in every Model-1 run."""
@@ -117,8 +117,8 @@ def test_model1_errors_within_the_issue_limits(identified):
 @pytest.mark.slow
 def test_estimates_within_three_std_but_two(identified):
     """Issue 11 asks for |mean - truth| <= 3 posterior std for every identified parameter in
-    every case; measured: 134 of 136 (run, parameter) pairs, the other two at 3.1 std
-    (dampers). Not met; this guards the measured state: at most 3 % of the pairs beyond 3 std
+    every case; measured: 134 of 136 (run, parameter) pairs, the other two at 3.2 and 3.4
+    std (a sprung mass and a damper). Not met; this guards the measured state: at most 3 % of the pairs beyond 3 std
     and none beyond 4 std."""
     z = np.array([abs(r["z"]) for r in identified])
     assert np.mean(z > 3.0) <= 0.03 and z.max() <= 4.0, sorted(z)[-5:]
@@ -137,7 +137,7 @@ def test_interval_coverage(identified):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="issue 11 not met for Model-3: measured 11 of 16 corner "
-                   "stiffnesses within 10 % (max 22.2 %), every one within 3 std")
+                   "stiffnesses within 10 % (max 12.9 %), every one within 3 std")
 def test_model3_suspension_stiffnesses_within_10pct(identified):
     """Model-3: the four corner suspension stiffnesses within 10 % in every run."""
     rows = [r for r in identified if r["case"] in MODEL3]

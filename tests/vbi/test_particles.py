@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fe_update.vbi import beam_bridge, build_road, iso8608_profiles, model1, model2, model3
-from fe_update.vbi.particles import VehicleModes, spd_solve
+from fe_update.vbi.particles import VehicleModes
 from fe_update.vbi.solver import VBIStepper
 from tests.vbi.trucks import CORNERS, model3_keys
 
@@ -35,9 +35,9 @@ def _stepper(bridge, vehicle, road, rng):
                       [[bridge.length_m / 2, 0.8], [bridge.length_m / 3, -0.5]], 5.0, 0.4)
 
 
-def _assert_matches_step_loop(st, every=1, members=None):
-    ref = st.simulate(record_vehicle=False, method="steps").acc_m_s2[:, ::every]
-    fast = st.sensor_accelerations(every, members)
+def _assert_matches_step_loop(st, every=1, members=None, first=0):
+    ref = st.simulate(record_vehicle=False, method="steps").acc_m_s2[:, first::every]
+    fast = st.sensor_accelerations(every, members, first)
     assert fast.shape == ref.shape
     np.testing.assert_allclose(fast, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
 
@@ -46,8 +46,10 @@ def _assert_matches_step_loop(st, every=1, members=None):
 def test_model1_particles_equal_the_step_loop(seed):
     """Reference: the step loop; random beams with torsion modes, Model-1 vehicles all
     different, a rough road shared by the batch (seeds 0, 1) or one per member (2, 3), both
-    directions, run-up and free vibration, every level and every third: accelerations within
-    1e-9 of their largest value (measured 3e-13 to 1e-12; 4e-11 in the benchmark, 25 FE modes)."""
+    directions, run-up and free vibration, every level and every third (from a later level
+    too, and again on the same stepper so that its cached block kernels are reused):
+    accelerations within 1e-9 of their largest value (measured 3e-13 to 1e-12; 4e-11 in the
+    benchmark, 25 FE modes)."""
     rng = np.random.default_rng(seed)
     bridge = beam_bridge(float(rng.uniform(15, 35)), float(rng.uniform(3e9, 3e10)),
                          float(rng.uniform(2e3, 1e4)), n_modes=int(rng.integers(3, 12)),
@@ -58,6 +60,8 @@ def test_model1_particles_equal_the_step_loop(seed):
     st = _stepper(bridge, _model1(rng, n), road, rng)
     _assert_matches_step_loop(st, every=1)
     _assert_matches_step_loop(st, every=3, members=4)
+    _assert_matches_step_loop(st, every=3, members=4, first=int(rng.integers(1, 400)))
+    _assert_matches_step_loop(st.with_vehicle(_model1(rng, n)), every=1)
 
 
 def test_model3_four_wheels_and_model2_body_modes():
@@ -102,17 +106,3 @@ def test_tyre_damping_falls_back_to_the_step_loop():
     st = _stepper(bridge, veh, _road(bridge, rng, 1), rng)
     ref = st.simulate(record_vehicle=False, method="steps").acc_m_s2
     assert np.array_equal(st.sensor_accelerations(), ref)
-
-
-def test_spd_solve_matches_numpy_for_four_unknowns():
-    """Reference: numpy.linalg.solve on random SPD systems of 2 and 4 unknowns."""
-    rng = np.random.default_rng(0)
-    for n in (2, 4):
-        L = rng.standard_normal((50, n, n))
-        C = L @ np.swapaxes(L, 1, 2) + n * np.eye(n)
-        shift = np.eye(n) * 0.3 + 0.1
-        v = rng.standard_normal((50, n))
-        out = np.empty((n, 50))
-        spd_solve(np.moveaxis(C, 0, -1), v.T, shift, out)
-        ref = np.linalg.solve(C + shift, v[..., None])[..., 0]
-        np.testing.assert_allclose(out.T, ref, rtol=1e-12, atol=1e-12)
