@@ -180,7 +180,7 @@ def test_identification_runs_after_updating(whole_job):
 
 
 @pytest.mark.xfail(strict=True, reason="issue 11 not met here: measured R4 front suspension "
-                   "+12.2 %, R1 front damper +22 % after updating")
+                   "+11.1 %, R1 front damper +20.5 % after updating")
 def test_identified_suspensions_after_updating(whole_job):
     """Issue 11's limits on every run: suspension stiffnesses within 10 %, dampers within 20 %
     of the truth file's."""
