@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 
 from fe_update.errors import InputError
@@ -142,16 +143,22 @@ def format_identification(results, failures=()) -> str:
 def write_all(update_result, identifications, out: Path, inputs=(), failures=()) -> None:
     """Write the updating and identification outputs into ``out`` atomically."""
     from fe_update.outputs import staged_folder
-    from fe_update.report import write_update_outputs
-    from fe_update.report.identify import write_failure, write_report
+    from fe_update.report import kit, write_update_outputs
+    from fe_update.report.identify import figure_jobs, write_failure, write_report
 
-    with staged_folder(out, inputs) as tmp:
+    # every run's plots in one pool of every core, drawn while the updating's outputs are
+    # written (the load average still counts the identification's own, now idle, workers)
+    with staged_folder(out, inputs) as tmp, kit.FigureRenderer(os.cpu_count()) as figures:
+        for res in identifications:
+            figures.submit({(res.run_id, n): job for n, job in figure_jobs(res).items()})
         write_update_outputs(update_result, tmp)
         if identifications or failures:
+            drawn = figures.results()
             folder = tmp / "identification"
             folder.mkdir()
             for res in identifications:
-                write_report(res, folder / res.run_id)
+                write_report(res, folder / res.run_id,
+                             pngs={n: drawn[(res.run_id, n)] for n in figure_jobs(res)})
             for fail in failures:
                 write_failure(fail, folder / fail.run_id)
             (folder / "summary.json").write_text(

@@ -277,13 +277,22 @@ def _method_html(res: IdentificationResult, fixed: str) -> list[str]:
                           f"{fixed}. What it assumed:"), kit.bullet_list(res.choices)]
 
 
-def write_report(res: IdentificationResult, folder: Path, truth: dict | None = None) -> Path:
+def figure_jobs(res: IdentificationResult) -> dict[str, tuple]:
+    """The report's plots as :class:`~fe_update.report.kit.FigureRenderer` jobs (file name
+    -> job), so that several reports can draw theirs in one pool."""
+    plots = {**PLOTS, **(SMC_PLOTS if res.diagnostics is not None else {})}
+    return {name: (plot, (res,), 110, False) for name, plot in plots.items()}
+
+
+def write_report(res: IdentificationResult, folder: Path, truth: dict | None = None,
+                 pngs: dict[str, bytes] | None = None) -> Path:
     """Fill ``folder`` (made if missing) with the plots, ``report.xlsx``, ``report.html`` and
-    ``identification.json``; returns ``folder``."""
+    ``identification.json``; returns ``folder``. ``pngs``: the plots already drawn from
+    :func:`figure_jobs` (default: drawn here, in parallel where cores are free)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    plots = {**PLOTS, **(SMC_PLOTS if res.diagnostics is not None else {})}
-    pngs = {name: kit.figure_png(plot(res)) for name, plot in plots.items()}
+    if pngs is None:
+        pngs = kit.render_figures(figure_jobs(res))
     kit.write_pngs(pngs, folder, suffix="")
     write_xlsx(res, folder / "report.xlsx", truth)
     kit.write_text(folder / "report.html", render_html(res, pngs, truth))
