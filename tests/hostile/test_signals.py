@@ -66,6 +66,21 @@ def test_update_model_stopped_during_the_parallel_fe_runs(tmp_path, signum):
     _assert_nothing_else(tmp_path, ["report"])
 
 
+def test_update_model_stopped_while_worker_processes_identify_the_runs(tmp_path):
+    """SIGTERM while loky workers identify the truck runs (``update_model.py`` spreads the
+    runs over ``--jobs`` workers): the workers stop, nothing is written."""
+    out = tmp_path / "report"
+    outcome = _proc.signal_when(["update_model.py", "--jobs", "2", "--rounds", "1", "--out",
+                                 str(out)], "identifying the trucks of", signal.SIGTERM,
+                                min_workers=2, delay_s=1.0)
+    assert len(outcome.workers_before) >= 2
+    _assert_interrupted(outcome, signal.SIGTERM)
+    assert "before its outputs were written" in _last_line(outcome)
+    assert outcome.workers_left == set()
+    assert outcome.shm_left == []
+    _assert_nothing_else(tmp_path, [])
+
+
 _HOOK = """
 import importlib, sys, time
 target = importlib.import_module("{module}")
