@@ -204,7 +204,8 @@ class TemperedSMC:
         or rejected one move after the other: the same Markov chain as k separate moves, at
         the cost of one call (the per-step overhead of the batched VBI is shared by k N
         members). k is the number of moves that the last acceptance rate predicts for the
-        renewal target."""
+        renewal target; a run already drawn is applied whole (its moves cost nothing more),
+        so a switch to random walks or the renewal test takes effect after it."""
         n, p = cloud.z.shape
         chol = np.linalg.cholesky(cov + 1e-12 * np.trace(cov) / p * np.eye(p))
         inv_chol = np.linalg.inv(chol)
@@ -241,7 +242,8 @@ class TemperedSMC:
         if not imh_ok:
             return 1
         a = min(max(self.imh_rate, 0.05), 0.95)
-        k = int(np.ceil(np.log(1.0 - self.options.renewed) / np.log(1.0 - a) - 1e-9))
+        left = max(1.0 - self.options.renewed, 1e-12)  # renewed = 1: as many as allowed
+        k = min(np.ceil(np.log(left) / np.log(1.0 - a) - 1e-9), most)
         return int(min(max(k, least, 1), most))
 
     def _independent_proposals(self, imh, n: int, k: int, rng) -> list:

@@ -48,7 +48,8 @@ from fe_update.vbi.system import GAMMA, CoupledSystem
 
 BLOCK = 32  # Newmark steps per block of bridge kernels (24-48 cost the same)
 _MAX_CONDITION = 1e8
-#: bytes of block kernels kept per passage for the next batch (the rest is rebuilt per call)
+#: bytes of block kernels kept per passage and set of output levels (the rest is rebuilt per
+#: call)
 CACHE_BYTES = 256 * 2**20
 
 
@@ -232,8 +233,10 @@ class BlockKernels:
     """The bridge's kernels of every block of one passage (:func:`_block_bridge`), common to
     every batch of vehicles over it: they depend on the modes, the time step and the wheel
     positions, not on the vehicle parameters. Built on first use and kept in the system's
-    modal block (``ModalBlock.cache``) up to :data:`CACHE_BYTES`, so that the many batches
-    of an identification over one passage build them once."""
+    modal block (``ModalBlock.cache``), up to :data:`CACHE_BYTES` per set of output levels,
+    for the passage whose deck and station ordinates they were built from (another passage
+    rebuilds them), so that the many batches of an identification over one passage build
+    them once."""
 
     kern: BridgeKernels
     phi: np.ndarray
@@ -245,9 +248,12 @@ class BlockKernels:
         key = ("particle-blocks", BLOCK, levels.size, int(levels[0]) if levels.size else 0,
                int(levels[1] - levels[0]) if levels.size > 1 else 0)
         cache = system.modal.cache
-        if key not in cache:
-            cache[key] = {"kern": BridgeKernels.of(system, BLOCK), "blocks": {}, "bytes": 0}
-        entry = cache[key]
+        entry = cache.get(key)
+        p = system.passage
+        if entry is None or entry["phi"] is not p.phi or entry["stations"] is not p.station_phi:
+            # another passage on this modal block (not done by with_vehicle / take): rebuild
+            entry = cache[key] = {"kern": BridgeKernels.of(system, BLOCK), "blocks": {},
+                                  "bytes": 0, "phi": p.phi, "stations": p.station_phi}
         return cls(entry["kern"], system.passage.phi, system.passage.station_phi, entry)
 
     def at(self, k0: int, ks: np.ndarray, out_levels: np.ndarray):

@@ -88,3 +88,18 @@ def test_tempered_smc_finds_both_modes_with_their_mass():
     near = np.minimum(np.linalg.norm(res.cloud.z - a, axis=1),
                       np.linalg.norm(res.cloud.z - b, axis=1))
     assert np.mean(near < 4 * s) > 0.99
+
+
+def test_full_renewal_setting_runs_to_the_posterior():
+    """Reference: likelihood N(0.3, 0.05^2) under a flat prior on [-10, 10]: posterior mean
+    0.3, std 0.05. With ``renewed = 1`` (every particle must move) the sampler draws as many
+    independent moves as allowed per stage; mean within 4 Monte Carlo errors, std within
+    15 %."""
+    target = BoxTarget(1, lambda z: -0.5 * ((z[:, 0] - 0.3) / 0.05) ** 2)
+    rng = np.random.default_rng(5)
+    n = 1000
+    res = TemperedSMC(target, SMCOptions(n_particles=n, renewed=1.0)).run(
+        target.priors.sample(n, rng), rng)
+    z = res.cloud.z[:, 0]
+    assert abs(z.mean() - 0.3) < 4 * 0.05 / np.sqrt(n / 4)
+    assert abs(z.std() / 0.05 - 1) < 0.15
