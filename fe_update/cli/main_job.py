@@ -148,9 +148,10 @@ def write_all(update_result, identifications, out: Path, inputs=(), failures=())
 
     # every run's plots in one pool of every core, drawn while the updating's outputs are
     # written (the load average still counts the identification's own, now idle, workers)
+    jobs = {res.run_id: figure_jobs(res) for res in identifications}
     with staged_folder(out, inputs) as tmp, kit.FigureRenderer(os.cpu_count()) as figures:
-        for res in identifications:
-            figures.submit({(res.run_id, n): job for n, job in figure_jobs(res).items()})
+        for run_id, run_jobs in jobs.items():
+            figures.submit({(run_id, n): job for n, job in run_jobs.items()})
         write_update_outputs(update_result, tmp)
         if identifications or failures:
             drawn = figures.results()
@@ -158,7 +159,7 @@ def write_all(update_result, identifications, out: Path, inputs=(), failures=())
             folder.mkdir()
             for res in identifications:
                 write_report(res, folder / res.run_id,
-                             pngs={n: drawn[(res.run_id, n)] for n in figure_jobs(res)})
+                             pngs={n: drawn[(res.run_id, n)] for n in jobs[res.run_id]})
             for fail in failures:
                 write_failure(fail, folder / fail.run_id)
             (folder / "summary.json").write_text(

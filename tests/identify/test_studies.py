@@ -14,7 +14,10 @@ def test_noise_study_reports_both_methods_against_the_truth(tmp_path):
     """Reference: the study's truth (``TRUE_FACTORS`` of the nominal truck, which its record
     generator drives over the beam). One noise setting, both methods: one row each, sprung
     masses within 3 % of the truth for both (the weighing constrains smc, the record
-    bootstrap), and the report writes one two-panel plot and the table."""
+    bootstrap), and the report writes one two-panel plot and the table.
+
+    Not an acceptance test: the studies' records come from our own VBI (the bootstrap
+    filter's own chain); the acceptance on independent records is test_acceptance.py."""
     table = run_study("noise", settings=[0.05])
     assert list(table["method"]) == ["smc", "bootstrap"]
     assert list(table["particles"]) == [400, 1000]
