@@ -167,11 +167,7 @@ class TemperedSMC:
 
     # -- steps -------------------------------------------------------------------------------
     def _evaluate_new(self, z: np.ndarray) -> Cloud:
-        lp = self.target.log_prior(z)
-        ll = np.full(z.shape[0], -np.inf)
-        inside = np.isfinite(lp)
-        ll[inside] = self.target.log_lik(self.target.evaluate(z[inside]))
-        self.n_eval += int(inside.sum())
+        lp, ll = self._log_target_parts(z)
         if not np.any(np.isfinite(ll)):
             raise ModelError("tempered SMC: no particle has a finite likelihood (every "
                              "prediction failed); check the record and the model")

@@ -37,7 +37,7 @@ amplify round-off.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -228,7 +228,7 @@ def _block_bridge(kern: BridgeKernels, phi: np.ndarray, ps: np.ndarray, out_leve
     return G, H, M, powers[L]
 
 
-@dataclass(frozen=True)
+@dataclass
 class BlockKernels:
     """The bridge's kernels of every block of one passage (:func:`_block_bridge`), common to
     every batch of vehicles over it: they depend on the modes, the time step and the wheel
@@ -236,36 +236,35 @@ class BlockKernels:
     modal block (``ModalBlock.cache``), up to :data:`CACHE_BYTES` per set of output levels,
     for the passage whose deck and station ordinates they were built from (another passage
     rebuilds them), so that the many batches of an identification over one passage build
-    them once."""
+    them once. ``blocks``: first level k0 -> kernels; ``nbytes``: their size."""
 
     kern: BridgeKernels
     phi: np.ndarray
     station_phi: np.ndarray
-    store: dict
+    blocks: dict = field(default_factory=dict)
+    nbytes: int = 0
 
     @classmethod
     def of(cls, system: CoupledSystem, levels: np.ndarray) -> BlockKernels:
+        """The cached kernels of ``system``'s passage for the output ``levels``."""
         key = ("particle-blocks", BLOCK, levels.size, int(levels[0]) if levels.size else 0,
                int(levels[1] - levels[0]) if levels.size > 1 else 0)
-        cache = system.modal.cache
+        p, cache = system.passage, system.modal.cache
         entry = cache.get(key)
-        p = system.passage
-        if entry is None or entry["phi"] is not p.phi or entry["stations"] is not p.station_phi:
+        if entry is None or entry.phi is not p.phi or entry.station_phi is not p.station_phi:
             # another passage on this modal block (not done by with_vehicle / take): rebuild
-            entry = cache[key] = {"kern": BridgeKernels.of(system, BLOCK), "blocks": {},
-                                  "bytes": 0, "phi": p.phi, "stations": p.station_phi}
-        return cls(entry["kern"], system.passage.phi, system.passage.station_phi, entry)
+            entry = cache[key] = cls(BridgeKernels.of(system, BLOCK), p.phi, p.station_phi)
+        return entry
 
     def at(self, k0: int, ks: np.ndarray, out_levels: np.ndarray):
         """The kernels of the block of levels ks (after level k0)."""
-        blocks = self.store["blocks"]
-        if k0 in blocks:
-            return blocks[k0]
+        if k0 in self.blocks:
+            return self.blocks[k0]
         parts = _block_bridge(self.kern, self.phi[ks], self.station_phi, out_levels)
         size = sum(a.nbytes for a in parts)
-        if self.store["bytes"] + size <= CACHE_BYTES:
-            blocks[k0] = parts
-            self.store["bytes"] += size
+        if self.nbytes + size <= CACHE_BYTES:
+            self.blocks[k0] = parts
+            self.nbytes += size
         return parts
 
 
