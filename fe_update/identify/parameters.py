@@ -31,7 +31,7 @@ import numpy as np
 from fe_update.conventions import GRAVITY_M_S2
 from fe_update.errors import InputError
 from fe_update.identify.priors import ParameterPrior, PriorSet
-from fe_update.identify.vehicle_params import KIND, TRUCK_DEFAULTS, alias
+from fe_update.identify.vehicle_params import KIND, TRUCK_DEFAULTS, alias, sprung_cg_m
 from fe_update.scenario import vehicle_from_keys
 from fe_update.vbi.vehicles import MODEL3_CORNERS
 
@@ -126,12 +126,9 @@ def _model3_keys(c: dict, w: Weighing) -> dict:
 
 def model3_cg_m(w: Weighing) -> float:
     """Distance (m) of the body's centre of gravity behind the front axle, from the weighed
-    axle loads less the typical unsprung masses (one number for the whole batch: the VBI
-    takes the geometry as common to it)."""
-    d = TRUCK_DEFAULTS
-    front = w.axle_mass_kg("front") - d["front_unsprung_mass_kg"]
-    rear = w.axle_mass_kg("rear") - d["rear_unsprung_mass_kg"]
-    return w.axle_spacing_m * rear / (front + rear)
+    axle loads (:func:`~fe_update.identify.vehicle_params.sprung_cg_m`; one number for the
+    whole batch: the VBI takes the geometry as common to it)."""
+    return sprung_cg_m(w.axle_spacing_m, w.axle_mass_kg("front"), w.axle_mass_kg("rear"))
 
 
 def _log_prior(name, centre, factor):

@@ -94,7 +94,7 @@ def nominal_vehicle(vehicle_model: int, axle_spacing_m: float, track_width_m: fl
         return out
     if vehicle_model == 3:
         sprung = m_front + m_rear - d["front_unsprung_mass_kg"] - d["rear_unsprung_mass_kg"]
-        a1 = axle_spacing_m * m_rear / (m_front + m_rear)
+        a1 = sprung_cg_m(axle_spacing_m, m_front, m_rear)
         out = {"sprung_mass_kg": sprung,
                "pitch_inertia_kg_m2": sprung * a1 * (axle_spacing_m - a1),
                "roll_inertia_kg_m2": sprung * (0.5 * track_width_m) ** 2,
@@ -107,6 +107,17 @@ def nominal_vehicle(vehicle_model: int, axle_spacing_m: float, track_width_m: fl
                 out[f"{c}_{key}"] = 0.5 * d[f"{axle}_{key}"]
         return out
     raise InputError(f"--vehicle-model {vehicle_model!r}: expected 1, 2 or 3")
+
+
+def sprung_cg_m(axle_spacing_m: float, front_axle_mass_kg: float,
+                rear_axle_mass_kg: float) -> float:
+    """Distance (m) of the body's centre of gravity behind the front axle: the sprung shares
+    of the weighed axle masses (less the typical unsprung masses) in static balance, so that
+    the body and the unsprung masses give back the weighed loads."""
+    d = TRUCK_DEFAULTS
+    front = front_axle_mass_kg - d["front_unsprung_mass_kg"]
+    rear = rear_axle_mass_kg - d["rear_unsprung_mass_kg"]
+    return axle_spacing_m * rear / (front + rear)
 
 
 def default_priors(vehicle_model: int, nominal: dict[str, float],
