@@ -25,6 +25,7 @@ removed by the filter.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -95,10 +96,6 @@ class MeasurementChain:
     def half_width(self) -> int:
         return (self.kernel.size - 1) // 2
 
-    @property
-    def dt_sim(self) -> float:
-        return 1.0 / (self.fs_hz * self.options.oversampling)
-
     def sample(self, fast: np.ndarray, first: int, n_obs: int) -> np.ndarray:
         """Filtered prediction at the record samples: fast (b, n_fast, s) on the simulation
         grid (level j), record sample i sits ``offset`` after level ``first + r i`` (the offset
@@ -115,22 +112,24 @@ class MeasurementChain:
         r, h = self.options.oversampling, self.half_width
         g = GROUP
         n_groups = -(-n_obs // g)
-        width = r * (g - 1) + 2 * h + 1
+        block_t = self._block_t  # (g, width)
+        width = block_t.shape[1]
         n_b, n_fast, n_s = fast.shape
         levels_first = np.moveaxis(fast, 0, -1).reshape(n_fast, n_s * n_b)
-        block_t = np.ascontiguousarray(self._block(g, width).T)  # (g, width)
         y = np.empty((n_groups * g, n_s * n_b))
         for k in range(n_groups):
             lo = first - h + r * g * k
             y[k * g:(k + 1) * g] = block_t @ _window(levels_first, lo, width)
         return np.moveaxis(y[:n_obs].reshape(n_obs, n_s, n_b), -1, 0)
 
-    def _block(self, g: int, width: int) -> np.ndarray:
-        """(width, g) Toeplitz block: column i holds the reversed kernel at rows r i ..."""
+    @cached_property
+    def _block_t(self) -> np.ndarray:
+        """(GROUP, width) Toeplitz block, width = r (GROUP - 1) + 2 h + 1: row i holds the
+        reversed kernel at columns r i ... (built once per chain)."""
         r, k = self.options.oversampling, self.kernel[::-1]
-        block = np.zeros((width, g))
-        for i in range(g):
-            block[r * i:r * i + k.size, i] = k
+        block = np.zeros((GROUP, r * (GROUP - 1) + k.size))
+        for i in range(GROUP):
+            block[i, r * i:r * i + k.size] = k
         return block
 
     def band_filter(self, x: np.ndarray, axis: int = -2) -> np.ndarray:
@@ -153,7 +152,7 @@ def _window(x: np.ndarray, lo: int, width: int) -> np.ndarray:
 
 def measurement_chain(fs_hz: float, offset_s: float, options: MeasurementOptions
                       ) -> MeasurementChain:
-    """The chain of a record at fs_hz whose samples lie ``offset_s`` (0 <= offset < dt_sim)
+    """The chain of a record at fs_hz whose samples lie ``offset_s`` (0 <= offset < the simulation step)
     after a simulation level."""
     r = options.oversampling
     fast = fs_hz * r

@@ -67,7 +67,6 @@ class RecordProblem:
     target: RecordTarget
     window: RecordWindow
     tau_s: np.ndarray
-    bridge: object
     n_modes: int
 
 
@@ -110,8 +109,8 @@ def build_problem(bridge, nominal, record: PassageRecord, passage: Passage, opti
     t_exit = (bridge.length_m + template.length_m) / v
     tau = time_s - passage.entry_time_s
     n_pre = int(np.ceil(options.approach_m / (v * dt) - 1e-9))
-    chain0 = measurement_chain(fs, 0.0, mo)
-    win = _window(tau, t_exit, options.free_vibration_s, fs, dt, n_pre, chain0.band is not None)
+    banded = mo.highpass_hz is not None or mo.lowpass_hz is not None
+    win = _window(tau, t_exit, options.free_vibration_s, fs, dt, n_pre, banded)
     chain = measurement_chain(fs, win.offset_s, mo)
     sim_free = max(tau[win.ext.stop - 1] - t_exit, 0.0) + (chain.half_width + 2) * dt
     road = passage.road or smooth_road(-options.approach_m - 50.0, bridge.length_m + 50.0)
@@ -123,7 +122,7 @@ def build_problem(bridge, nominal, record: PassageRecord, passage: Passage, opti
     observed = chain.band_filter(acc[win.ext])[win.inner]
     target = RecordTarget(forward, space.priors, observed, fs, options.noise_ratio,
                           options.band_hz)
-    return RecordProblem(space, forward, target, win, tau[win.fit], bridge, bridge.n_modes)
+    return RecordProblem(space, forward, target, win, tau[win.fit], bridge.n_modes)
 
 
 def identify_whole_record(bridge, nominal: dict, record: PassageRecord, passage: Passage,

@@ -101,10 +101,6 @@ class SMCResult:
     n_evaluations: int
     snapshots: tuple = ()
 
-    @property
-    def exponent(self) -> float:
-        return self.log.exponent[-1]
-
 
 class TemperedSMC:
     """Adaptive tempered SMC over a target object (module docstring). ``summary(z) -> (N, k)``

@@ -83,7 +83,9 @@ class RecordTarget:
         self.n_bands = int(self.band.max()) + 1
         self.weight = dof / n
         self.m = np.bincount(self.band, weights=dof, minlength=self.n_bands)
-        self.band_edges_hz = band_hz * np.arange(self.n_bands + 1)
+        # the real DOF (Re, Im of every frequency) of each band, for band_energy
+        idx = np.concatenate([self.band, self.band])
+        self._band_dof = [np.flatnonzero(idx == j) for j in range(self.n_bands)]
         a = 0.5 * (self.nu0 + self.m)
         self.const = (0.5 * self.nu0 * np.linalg.slogdet(self.psi0)[1] + multigammaln(a, s)
                       - multigammaln(0.5 * self.nu0, s) - 0.5 * self.m * s * np.log(np.pi))
@@ -101,10 +103,9 @@ class RecordTarget:
         s, s) of residuals r (b, n, s); non-finite residuals give inf."""
         spec = np.fft.rfft(r, axis=1) * np.sqrt(self.weight)[None, :, None]
         x = np.concatenate([spec.real, spec.imag], axis=1)  # (b, 2 nf, s) real DOF
-        idx = np.concatenate([self.band, self.band])
         out = np.zeros((r.shape[0], self.n_bands, r.shape[2], r.shape[2]))
-        for j in range(self.n_bands):
-            xb = x[:, idx == j]
+        for j, dof in enumerate(self._band_dof):
+            xb = x[:, dof]
             out[:, j] = np.einsum("bks,bkt->bst", xb, xb)
         return np.where(np.isfinite(out), out, np.inf)
 
