@@ -38,6 +38,7 @@ from scipy import signal
 from fe_update.fe import modal_analysis
 from fe_update.fe.modal import BridgeModes
 from fe_update.model import BridgeModel
+from fe_update.model.access import refined_mesh
 from fe_update.oma.synthetic import modal_accelerations
 
 #: (probability, gross mass range kg, axle count, axle spacing range m, track range m,
@@ -116,14 +117,6 @@ class AmbientTruth:
             "n_vehicles": len(self.vehicles),
             "n_trucks": sum(v["axles"] == 3 for v in self.vehicles),
         }
-
-
-def refined_model(model: BridgeModel, factor: int) -> BridgeModel:
-    """``model`` with ``factor`` times as many shell divisions along and across the deck."""
-    mesh = model.mesh.model_copy(update={
-        "elements_per_span": model.mesh.elements_per_span * factor,
-        "elements_per_girder_bay": model.mesh.elements_per_girder_bay * factor})
-    return model.model_copy(update={"mesh": mesh})
 
 
 def modes_below(model: BridgeModel, cutoff_hz: float, start: int = 40) -> BridgeModes:
@@ -263,7 +256,7 @@ def simulate_traffic_ambient(true: BridgeModel, sensor_xy: np.ndarray, spec: Amb
     Returns:
         time_s (n,), acc (n, n_sensors) in m/s2 with n = duration_s x fs_hz, and the truth.
     """
-    fine = refined_model(true, spec.mesh_refinement)
+    fine = refined_mesh(true, spec.mesh_refinement)
     modes = modes_below(fine, spec.cutoff_hz)
     zeta = true.damping.ratio * (1.0 + spec.damping_spread * rng.uniform(-1, 1, modes.n_modes))
     fs_fine = spec.fs_hz * spec.oversampling

@@ -25,20 +25,9 @@ import numpy as np
 import scipy.sparse.linalg as sla
 
 from fe_update.fe.bridge import BridgeFE
-from fe_update.model import BridgeModel
-from fe_update.model.io import parse_model
 
 #: Newmark average acceleration (trapezoidal rule)
 GAMMA, BETA = 0.5, 0.25
-
-
-def refined_model(model: BridgeModel, factor: int = 2) -> BridgeModel:
-    """The model with ``elements_per_span`` and ``elements_per_girder_bay`` multiplied by
-    ``factor`` (a mesh ``factor`` times finer in both deck directions)."""
-    data = model.model_dump()
-    data["mesh"]["elements_per_span"] *= factor
-    data["mesh"]["elements_per_girder_bay"] *= factor
-    return parse_model(data, f"model {model.name!r} refined x{factor}")
 
 
 def rayleigh_coefficients(zeta: float, f1_hz: float, f2_hz: float) -> tuple[float, float]:

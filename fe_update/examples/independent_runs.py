@@ -44,13 +44,13 @@ from fe_update.examples.fe_moving_loads import (
     MovingLoadNewmark,
     patch_weights,
     rayleigh_coefficients,
-    refined_model,
     wheel_stencil,
 )
 from fe_update.examples.logger import add_noise, log_signal
 from fe_update.examples.truck_ode import Truck, integrate_truck, truck_from_keys
 from fe_update.fe import modal_analysis
 from fe_update.fe.bridge import build_bridge
+from fe_update.model.access import refined_mesh
 from fe_update.vbi.profile import camber, iso8608_profiles
 from fe_update.workbook import Profile, Record, Run, Vehicle
 
@@ -205,7 +205,7 @@ class FineBridge:
 
 def fine_bridge(true_model, sensors_xy, dt_s: float, gen: GeneratorSpec) -> FineBridge:
     """Refine the true model's mesh, assemble it and factorise the Newmark matrix."""
-    fine = refined_model(true_model, gen.mesh_factor)
+    fine = refined_mesh(true_model, gen.mesh_factor)
     fe = build_bridge(fine)
     f1 = float(modal_analysis(fe, 1).frequencies_hz[0])
     ab = rayleigh_coefficients(true_model.damping.ratio, f1, gen.rayleigh_upper_hz)

@@ -17,7 +17,6 @@ predict, through the VBI and the measurement chain (:mod:`.measurement`).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +24,7 @@ import numpy as np
 from fe_update.conventions import RECORD_SIGN
 from fe_update.errors import InputError
 from fe_update.identify.measurement import MeasurementChain, MeasurementOptions
+from fe_update.model.access import refined_mesh
 from fe_update.vbi.bridge import ModalBridge
 from fe_update.vbi.solver import VBIStepper
 
@@ -54,18 +54,6 @@ class _ModeSubset:
 
     def vertical_at(self, points):
         return np.asarray(self._modes.vertical_at(points))[: self._n]
-
-
-def refined_mesh(model, factor: float):
-    """``model`` with ``ceil(factor x)`` shell divisions along each span and across each bay
-    (``factor`` 1: the model itself)."""
-    if factor <= 1.0:
-        return model
-    mesh = model.mesh
-    finer = mesh.model_copy(update={
-        "elements_per_span": math.ceil(factor * mesh.elements_per_span),
-        "elements_per_girder_bay": math.ceil(factor * mesh.elements_per_girder_bay)})
-    return model.model_copy(update={"mesh": finer})
 
 
 def bridge_for_chain(model, fs_hz: float, options: MeasurementOptions,

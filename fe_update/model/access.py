@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
@@ -59,3 +60,14 @@ def with_values(model: BridgeModel, values: Mapping[str, float]) -> BridgeModel:
         section, field = key.split(".")
         data[section][field] = float(value)
     return parse_model(data, f"model {model.name!r}")
+
+
+def refined_mesh(model: BridgeModel, factor: float) -> BridgeModel:
+    """``model`` with ``ceil(factor x)`` shell divisions along each span and across each bay
+    (a mesh ``factor`` times finer in both deck directions; ``factor`` <= 1: the model)."""
+    if factor <= 1.0:
+        return model
+    mesh = model.mesh.model_copy(update={
+        "elements_per_span": math.ceil(factor * model.mesh.elements_per_span),
+        "elements_per_girder_bay": math.ceil(factor * model.mesh.elements_per_girder_bay)})
+    return model.model_copy(update={"mesh": mesh})

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fe_update.model.access import refined_mesh
 from fe_update.oma.guided import FEGuide, fe_guide
 
 #: fraction of the sampling rate below which modes from a record are trusted
@@ -69,15 +70,6 @@ class ModeChoice:
         return max([len(self.used)] + [p + 1 for p in partners]) + 2
 
 
-def refined_model(model, factor: float = REFINEMENT):
-    """``model`` with ``ceil(factor x)`` shell divisions along each span and across each bay."""
-    mesh = model.mesh
-    finer = mesh.model_copy(update={
-        "elements_per_span": math.ceil(factor * mesh.elements_per_span),
-        "elements_per_girder_bay": math.ceil(factor * mesh.elements_per_girder_bay)})
-    return model.model_copy(update={"mesh": finer})
-
-
 def deck_grid(model, n_x: int = 8, n_y: int = 5) -> np.ndarray:
     """(n_points, 2) points inside the deck: ``n_x`` per span, ``n_y`` across (not the edges)."""
     g = model.geometry
@@ -110,7 +102,7 @@ def mesh_errors_pct(model, guide: FEGuide) -> np.ndarray:
     one, maximising MAC among modes within 15 % in frequency; nan where no mode of the refined
     model has the shape (MAC < 0.9). ``guide`` must be computed on ``deck_grid(model)``.
     """
-    fine_model = refined_model(model)
+    fine_model = refined_mesh(model, REFINEMENT)
     fine = fe_guide(fine_model, deck_grid(model), n_modes=2 * len(guide.frequencies_hz) + 10)
     ratio = fine_model.mesh.elements_per_span / model.mesh.elements_per_span
     err = np.full(guide.frequencies_hz.size, np.nan)

@@ -14,8 +14,8 @@ import tomli_w
 from fe_update.fe import modal_analysis
 from fe_update.fe.modal import mac_matrix
 from fe_update.model import load_model, with_values
+from fe_update.model.access import refined_mesh
 from fe_update.updating.calibrate import update_bridge_model
-from fe_update.updating.modes import refined_model
 from fe_update.updating.objective import ModalObjective
 from fe_update.workbook import FieldWorkbook, MeasuredModes, Sensor, TestInfo
 from tests.updating.synthetic import ROOT
@@ -61,7 +61,7 @@ def _case(tmp_path, **update):
     path = tmp_path / "coarse.toml"
     path.write_text(tomli_w.dumps(data))
     model = load_model(path)
-    true = refined_model(with_values(model, TRUTH), 2)
+    true = refined_mesh(with_values(model, TRUTH), 2)
     sensors = tuple(Sensor(f"A{i}{j}", x, y) for i, x in enumerate((0.5, 6.0, 12.0, 18.0, 23.5))
                     for j, y in enumerate(model.geometry.girder_y))
     modes = modal_analysis(true, 16)
