@@ -30,12 +30,6 @@ from fe_update.fe.bridge import BridgeFE
 GAMMA, BETA = 0.5, 0.25
 
 
-def rayleigh_coefficients(zeta: float, f1_hz: float, f2_hz: float) -> tuple[float, float]:
-    """(alpha 1/s, beta s) of ``C = alpha M + beta K`` with damping ratio zeta at f1 and f2."""
-    w1, w2 = 2 * np.pi * f1_hz, 2 * np.pi * f2_hz
-    return 2 * zeta * w1 * w2 / (w1 + w2), 2 * zeta / (w1 + w2)
-
-
 def patch_weights(patch_length_m: float, patch_points: int) -> tuple[np.ndarray, np.ndarray]:
     """Offsets (n,) m along x and weights (n,) (sum 1) of a tyre patch: a raised cosine
     window over the patch length (one point of weight 1 when the length is 0)."""

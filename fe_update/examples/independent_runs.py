@@ -43,7 +43,6 @@ from fe_update.conventions import GRAVITY_M_S2
 from fe_update.examples.fe_moving_loads import (
     MovingLoadNewmark,
     patch_weights,
-    rayleigh_coefficients,
     wheel_stencil,
 )
 from fe_update.examples.logger import add_noise, log_signal
@@ -51,6 +50,7 @@ from fe_update.examples.truck_ode import Truck, integrate_truck, truck_from_keys
 from fe_update.fe import modal_analysis
 from fe_update.fe.bridge import build_bridge
 from fe_update.model.access import refined_mesh
+from fe_update.vbi.direct_fe import rayleigh_coefficients
 from fe_update.vbi.profile import camber, iso8608_profiles
 from fe_update.workbook import Profile, Record, Run, Vehicle
 
