@@ -170,6 +170,25 @@ def _identify_run(shared, job):
         return RunFailure(run_id, str(exc), getattr(exc, "misfit", None))
 
 
+def chain_bridge_for_runs(wb, bridge, options: IdentifyOptions):
+    """The modal bridge the default method builds for every run of ``wb``
+    (:func:`~fe_update.identify.forward.bridge_for_chain`), built once when the runs share
+    one sampling rate (one eigen solve instead of one per run and worker); ``bridge`` as it
+    is otherwise (a ModalBridge, another method, several rates, or no mode in the band: then
+    each run reports for itself)."""
+    from fe_update.identify.forward import bridge_for_chain
+    from fe_update.identify.passage import nominal_rate_hz
+
+    rates = {nominal_rate_hz(run.record.time_s) for run in wb.runs}  # as each run's problem
+    if options.method != "smc" or hasattr(bridge, "omega") or len(rates) != 1:
+        return bridge
+    mo = with_workbook_band(options, wb.test_info).measurement
+    try:
+        return bridge_for_chain(bridge, rates.pop(), mo, mesh_refinement=options.mesh_refinement)
+    except (InputError, ValueError):  # each run then reports it for itself
+        return bridge
+
+
 def identify_all_runs(wb, bridge, options: IdentifyOptions, seed: int = 0,
                       progress=None, scheduler: str | None = None, jobs: int = 1
                       ) -> tuple[list, list[RunFailure]]:
@@ -185,6 +204,7 @@ def identify_all_runs(wb, bridge, options: IdentifyOptions, seed: int = 0,
     ``jobs`` > 1 (or -1: every core) in that many local worker processes, with the same
     numbers.
     """
+    bridge = chain_bridge_for_runs(wb, bridge, options)
     units = [(run.run_id, seed + i) for i, run in enumerate(wb.runs)]
     what = f"({options.particles} particles, Model-{options.vehicle_model})"
     if scheduler or (jobs != 1 and len(units) > 1):
