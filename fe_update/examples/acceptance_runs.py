@@ -5,8 +5,9 @@ One case = one workbook: the example bridge's true model (the example's stated c
 its sensor layout, four runs (40 and 70 km/h on both lanes, each driven away from its own
 end), one road realisation with its survey, one weighing. Cases differ by their seed (road,
 survey, weighing, noise) and truck (Model-1 or Model-3). The workbook has a ``modes`` sheet
-(the true fine-mesh modes the sensors see) in place of an ambient record: the acceptance is
-about the runs. ``tools/make_identify_records.py`` writes them; the tests read them.
+(the first 8 modes of the true model on its own mesh at the sensors, scaled to a unit
+largest ordinate, damping at the model's ratio) in place of an ambient record: the
+acceptance is about the runs, and the identification does not read that sheet. ``tools/make_identify_records.py`` writes them; the tests read them.
 """
 
 from __future__ import annotations
