@@ -27,7 +27,7 @@ exponent (:meth:`TemperedSMC.resume`: the power posterior of a learning rate < 1
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -125,8 +125,8 @@ class TemperedSMC:
         snaps = [(lam, c) for lam, c in result.snapshots if lam < final]
         lam, cloud = snaps[-1]  # the first snapshot is the prior draw (exponent 0)
         log = StageLog()
-        for name in ("exponent", "ess", "moves", "acceptance", "evaluations", "mean", "std"):
-            getattr(log, name).extend(getattr(result.log, name)[:len(snaps) - 1])
+        for f in fields(StageLog):
+            getattr(log, f.name).extend(getattr(result.log, f.name)[:len(snaps) - 1])
         return self._temper(cloud.copy(), lam, 0.0, final, rng, log, list(snaps))
 
     def _temper(self, cloud, lam, log_z, final, rng, log, snapshots) -> SMCResult:

@@ -137,7 +137,7 @@ def test_interval_coverage(identified):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="issue 11 not met for Model-3: measured 11 of 16 corner "
-                   "stiffnesses within 10 % (max 12.9 %), every one within 3 std")
+                   "stiffnesses within 10 % (max 12.5 %), every one within 3 std")
 def test_model3_suspension_stiffnesses_within_10pct(identified):
     """Model-3: the four corner suspension stiffnesses within 10 % in every run."""
     rows = [r for r in identified if r["case"] in MODEL3]
