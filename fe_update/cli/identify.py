@@ -48,6 +48,10 @@ def register(subparsers) -> None:
                         "workbook's test_info highpass_hz, else none)")
     p.add_argument("--lowpass-hz", type=float, default=None,
                    help="analysis band, upper edge (default: test_info lowpass_hz, else none)")
+    p.add_argument("--bridge-damping", choices=("model", "measured"), default="model",
+                   help="bridge modal damping of the smc method: model (the model file's ratio, "
+                        "default) or measured (a Rayleigh law fitted to the measured modes' "
+                        "damping)")
     p.add_argument("--noise-ratio", type=float, default=0.05,
                    help="noise std as a fraction of the record RMS (default 0.05)")
     p.add_argument("--prior-width", type=float, default=0.5,
@@ -65,7 +69,7 @@ def register(subparsers) -> None:
 def _options(args):
     return identify_options(args.vehicle_model, args.particles, args.noise_ratio,
                             args.prior_width, args.substeps, args.method, args.highpass_hz,
-                            args.lowpass_hz)
+                            args.lowpass_hz, args.bridge_damping)
 
 
 def identification_bridge(model, modes: int | None, method: str):

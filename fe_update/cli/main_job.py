@@ -50,6 +50,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--method", choices=("smc", "bootstrap"), default="smc",
                    help="identification method (default smc; bootstrap: the thesis's "
                         "particle filter)")
+    g.add_argument("--bridge-damping", choices=("model", "measured"), default="model",
+                   help="bridge modal damping of the identification (smc): model (the model file's ratio, "
+                        "default) or measured (a Rayleigh law fitted to the measured modes' "
+                        "damping)")
     g.add_argument("--vehicle-model", type=int, default=1, choices=(1, 2, 3),
                    help="vehicle model identified (default 1: two lumped masses)")
     add_budget_arguments(parser)
@@ -67,15 +71,16 @@ def check_runs(workbook, model, args) -> None:
         return
     check_runs_on_deck(workbook, model, args.model)
     options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles,
-                               method=args.method)
+                               method=args.method, bridge_damping=args.bridge_damping)
     for run in workbook.runs:
         require(identify_estimate(workbook, run, options, model.geometry.total_length_m,
                                   None))
 
 
-def identify_runs(workbook, model, args) -> tuple[list, list]:
+def identify_runs(workbook, model, args, measured=None) -> tuple[list, list]:
     """Identify the truck of every run of ``workbook`` over the calibrated ``model``
-    (:func:`fe_update.identify.workbook_runs.identify_all_runs`): (results, failures)."""
+    (:func:`fe_update.identify.workbook_runs.identify_all_runs`; ``measured``: the modes the
+    updating used, whose damping ``--bridge-damping measured`` takes): (results, failures)."""
     from fe_update.cli import about
     from fe_update.cli.identify import identification_bridge
     from fe_update.cli.progress import TerminalProgress
@@ -83,7 +88,7 @@ def identify_runs(workbook, model, args) -> tuple[list, list]:
     from fe_update.parallel import scheduler_address
 
     options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles,
-                               method=args.method)
+                               method=args.method, bridge_damping=args.bridge_damping)
     seed = 0 if args.seed is None else int(args.seed)
     progress = TerminalProgress(quiet=args.no_progress)
     with about(args.model):
@@ -92,9 +97,9 @@ def identify_runs(workbook, model, args) -> tuple[list, list]:
     jobs = getattr(args, "jobs", 1) or 1
     if scheduler or jobs != 1:  # the runs' futures or workers advance one bar
         return identify_all_runs(workbook, bridge, options, seed, progress, scheduler=scheduler,
-                                 jobs=jobs)
+                                 jobs=jobs, measured=measured)
     runs = progress.sequence("runs", len(workbook.runs))
-    results = identify_all_runs(workbook, bridge, options, seed, runs)
+    results = identify_all_runs(workbook, bridge, options, seed, runs, measured=measured)
     runs.close()
     return results
 
@@ -176,7 +181,8 @@ def run(args) -> int:
     print(format_summary(res, getattr(args, "command_line", None)), flush=True)
     identifications, failures = [], []
     if workbook.runs and not args.skip_identify:
-        identifications, failures = identify_runs(workbook, res.updated_model, args)
+        identifications, failures = identify_runs(workbook, res.updated_model, args,
+                                                  res.measured)
         identifications, failures = finite_results(identifications, failures, args.workbook)
         print(format_identification(identifications, failures))
     write_all(res, identifications, out, input_paths(args), failures)

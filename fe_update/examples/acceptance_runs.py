@@ -6,13 +6,16 @@ its sensor layout, four runs (40 and 70 km/h on both lanes, each driven away fro
 end), one road realisation with its survey, one weighing. Cases differ by their seed (road,
 survey, weighing, noise) and truck (Model-1 or Model-3). The workbook has a ``modes`` sheet
 (the first 8 modes of the true model on its own mesh at the sensors, scaled to a unit
-largest ordinate, damping at the model's ratio) in place of an ambient record: the
-acceptance is about the runs, and the identification does not read that sheet. ``tools/make_identify_records.py`` writes them; the tests read them.
+largest ordinate, with the true bridge's damping of each mode as an OMA would estimate it:
+:func:`measured_damping`) in place of an ambient record: the
+acceptance is about the runs, and the identification reads only the sheet's damping (its
+law for the bridge modes). ``tools/make_identify_records.py`` writes them; the tests read
+them.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -53,6 +56,21 @@ CASES = tuple(Case(f"model1_seed{s}", "model1", s) for s in range(1, 6)) + (
 TRUCKS = {"model1": TRUE_MODEL1, "model3": TRUE_MODEL3}
 
 
+#: relative std of a measured modal damping ratio (an OMA estimate's scatter)
+OMA_DAMPING_SCATTER = 0.2
+
+
+def measured_damping(frequencies_hz, truth: dict, seed: int) -> np.ndarray:
+    """Damping ratios (n,) of the ``modes`` sheet: the true bridge's Rayleigh damping at each
+    mode (the chain's alpha, beta in ``truth['bridge']``) with a relative error of
+    OMA_DAMPING_SCATTER (std) from the stream ``default_rng([seed, 3])`` (not the records'),
+    rounded to 1e-5."""
+    alpha, beta = truth["bridge"]["rayleigh_alpha_beta"]
+    omega = 2 * np.pi * np.asarray(frequencies_hz, float)
+    err = 1.0 + OMA_DAMPING_SCATTER * np.random.default_rng([seed, 3]).standard_normal(omega.size)
+    return np.round((alpha / (2 * omega) + beta * omega / 2) * err, 5)
+
+
 @dataclass(frozen=True)
 class _Spec:
     """What make_independent_runs reads of the field-test spec."""
@@ -64,26 +82,36 @@ class _Spec:
 def acceptance_case(model, case: Case, gen: GeneratorSpec | None = None, fs_hz=100.0):
     """(FieldWorkbook, truth) of one case on the nominal bridge ``model`` (``gen``: the
     chain's choices, default :class:`GeneratorSpec`)."""
-    from fe_update.fe import modal_analysis
-
     true = true_model(model, BRIDGE_CHANGES)
     sensors = sensor_layout(model, (0.25, 0.5, 0.75))
     runs, vehicles, profile, truth = make_independent_runs(
         true, sensors, _Spec(fs_hz, case.seed), runs=ACCEPTANCE_RUNS,
         truck=TRUCKS[case.truck], gen=gen or GeneratorSpec())
-    modes = modal_analysis(true, 8)
-    xy = np.array([[s.x_m, s.y_m] for s in sensors])
-    shapes = modes.vertical_at(xy)
-    sheet = MeasuredModes(frequencies_hz=np.round(modes.frequencies_hz, 4),
-                          damping_ratios=np.full(modes.n_modes, true.damping.ratio),
-                          shapes=np.round(shapes / np.abs(shapes).max(axis=1, keepdims=True),
-                                          5),
-                          sensor_ids=tuple(s.sensor_id for s in sensors),
-                          mode_numbers=tuple(range(1, modes.n_modes + 1)))
     info = TestInfo(bridge=model.name, date="2026-11-12", sampling_rate_hz=fs_hz,
                     acceleration_unit="m/s2")
-    wb = FieldWorkbook(path="", test_info=info, sensors=sensors, modes=sheet, runs=runs,
+    wb = FieldWorkbook(path="", test_info=info, sensors=sensors,
+                       modes=modes_sheet(true, sensors, truth, case.seed), runs=runs,
                        vehicles=vehicles, profile=profile)
     truth.update(case=case.name, seed=case.seed, bridge_changes=BRIDGE_CHANGES,
                  model=model.name)
     return wb, truth
+
+
+def modes_sheet(true, sensors, truth: dict, seed: int) -> MeasuredModes:
+    """The ``modes`` sheet of a case (module docstring) on the true model ``true``."""
+    from fe_update.fe import modal_analysis
+
+    modes = modal_analysis(true, 8)
+    shapes = modes.vertical_at(np.array([[s.x_m, s.y_m] for s in sensors]))
+    return MeasuredModes(frequencies_hz=np.round(modes.frequencies_hz, 4),
+                         damping_ratios=measured_damping(modes.frequencies_hz, truth, seed),
+                         shapes=np.round(shapes / np.abs(shapes).max(axis=1, keepdims=True), 5),
+                         sensor_ids=tuple(s.sensor_id for s in sensors),
+                         mode_numbers=tuple(range(1, modes.n_modes + 1)))
+
+
+def with_new_modes_sheet(model, wb: FieldWorkbook, truth: dict) -> FieldWorkbook:
+    """A case's workbook with its ``modes`` sheet made again by :func:`modes_sheet` (the
+    records, which take minutes to make, kept: the sheet draws from its own stream)."""
+    true = true_model(model, truth["bridge_changes"])
+    return replace(wb, modes=modes_sheet(true, wb.sensors, truth, truth["seed"]))

@@ -33,6 +33,9 @@ class IdentifyOptions(BaseModel):
     pre-warp the bridge modes for the Newmark step (smc; :func:`~fe_update.identify.forward.
     prewarped`); band_hz : width of the frequency bands with their own error covariance
     (smc);
+    bridge_damping : ``model`` (default: every bridge mode at the model file's ratio) or
+    ``measured`` (a Rayleigh law fitted to the measured modes' damping, sheet ``modes`` or the
+    main job's OMA: :mod:`fe_update.identify.bridge_damping`; smc);
     fit_misfit / fail_misfit : misfit ratios above which the report says the model does not
     fit a sensor / the identification fails (smc); smc_ess : the tempering's ESS target.
 
@@ -73,6 +76,7 @@ class IdentifyOptions(BaseModel):
     contact_length_m: float = Field(default=0.25, ge=0.0, le=1.0)
     prewarp: bool = True
     mesh_refinement: float = Field(default=1.5, ge=1.0, le=4.0)
+    bridge_damping: Literal["model", "measured"] = "model"
     band_hz: float = Field(default=2.5, gt=0.0, le=50.0)
     adjust: bool = True
     fit_misfit: float = Field(default=0.5, gt=0.0, le=1.0)

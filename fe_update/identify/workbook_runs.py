@@ -8,11 +8,12 @@ and the ``profile`` sheet (the deck profile under the wheels) where present.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from fe_update.errors import InputError, ModelError
+from fe_update.identify.bridge_damping import DampingLaw, rayleigh_fit, with_damping
 from fe_update.identify.identification import (
     IdentifyOptions,
     Passage,
@@ -20,6 +21,7 @@ from fe_update.identify.identification import (
     identify_passage,
 )
 from fe_update.identify.measurement import MeasurementOptions
+from fe_update.identify.passage import nominal_rate_hz
 from fe_update.identify.vehicle_params import nominal_vehicle
 
 #: chainage grid of the road under the wheels (m): spacing and run-out beyond the deck ends
@@ -30,20 +32,23 @@ ROAD_RUNOUT_M = 60.0
 OPTION_FLAGS = {"vehicle_model": "--vehicle-model", "n_particles": "--particles",
                 "noise_ratio": "--noise-ratio", "prior_width": "--prior-width",
                 "substeps": "--substeps", "method": "--method", "highpass_hz": "--highpass-hz",
-                "lowpass_hz": "--lowpass-hz", "measurement": "--highpass-hz/--lowpass-hz"}
+                "lowpass_hz": "--lowpass-hz", "measurement": "--highpass-hz/--lowpass-hz",
+                "bridge_damping": "--bridge-damping"}
 
 
 def identify_options(vehicle_model: int = 1, particles: int | None = None,
                      noise_ratio: float = 0.05, prior_width: float = 0.5,
                      substeps: int | None = None, method: str = "smc",
                      highpass_hz: float | None = None,
-                     lowpass_hz: float | None = None) -> IdentifyOptions:
+                     lowpass_hz: float | None = None,
+                     bridge_damping: str = "model") -> IdentifyOptions:
     """Validated :class:`IdentifyOptions`; a bad value is a one-line InputError naming its flag."""
     try:
         band = MeasurementOptions(highpass_hz=highpass_hz, lowpass_hz=lowpass_hz)
         return IdentifyOptions(vehicle_model=vehicle_model, n_particles=particles,
                                noise_ratio=noise_ratio, prior_width=prior_width,
-                               substeps=substeps, method=method, measurement=band)
+                               substeps=substeps, method=method, measurement=band,
+                               bridge_damping=bridge_damping)
     except ValueError as exc:
         err = exc.errors()[0] if hasattr(exc, "errors") else None
         if err is None:
@@ -108,17 +113,37 @@ def surveyed_road(wb, length_m, interpolation: str = "cubic", contact_length_m: 
     return build_road(x, None, left[None], right[None], 1, contact_length_m)
 
 
+def measured_damping(wb, measured=None) -> DampingLaw | None:
+    """The bridge's damping law (:mod:`fe_update.identify.bridge_damping`) from the measured
+    modes: ``measured`` (an object with ``frequencies_hz`` and ``damping_ratios``, e.g. the
+    OMA of the main job) or else the workbook's ``modes`` sheet; None without either."""
+    modes = measured if measured is not None else wb.modes
+    if modes is None or getattr(modes, "damping_ratios", None) is None:
+        return None
+    return rayleigh_fit(modes.frequencies_hz, modes.damping_ratios)
+
+
 def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptions,
-                          seed: int = 0, profile_interpolation: str = "cubic"):
+                          seed: int = 0, profile_interpolation: str = "cubic",
+                          damping: DampingLaw | None = None):
     """Identify the truck of one run of workbook ``wb`` over ``bridge``: a ModalBridge, or
     the (calibrated) BridgeModel, whose modes the method then chooses.
 
     Uses the run's speed, lane, direction and entry time, its ``vehicles`` row and the
     ``profile`` sheet where present (``profile_interpolation``: see :func:`surveyed_road`).
-    Returns an :class:`~fe_update.identify.result.IdentificationResult`.
+    With ``options.bridge_damping = "measured"`` the default method gives the bridge's modes
+    the damping law ``damping`` (default: :func:`measured_damping` of the workbook); with
+    ``"model"`` (the default) they keep the bridge's own ratios (the model file's). Returns an :class:`~fe_update.identify.result.IdentificationResult`.
     """
     run_ = select_run(wb, run_id)
     options = with_workbook_band(options, wb.test_info)
+    law = None
+    if options.method == "smc" and options.bridge_damping == "measured":
+        law = damping if damping is not None else measured_damping(wb)
+    if law is not None:
+        bridge = (with_damping(bridge, law) if hasattr(bridge, "omega") else
+                  _chain_bridge(bridge, nominal_rate_hz(run_.record.time_s),
+                                options.measurement, options, law))
     if run_.vehicle_id not in wb.vehicles:
         raise InputError(f"{wb.path}: sheet 'runs', run {run_.run_id!r}: vehicle_id "
                          f"{run_.vehicle_id!r} is not in sheet 'vehicles'")
@@ -132,8 +157,21 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
     passage = Passage(run_.speed_kmh, run_.lane_y_m, run_.direction, run_.entry_time_s,
                       surveyed_road(wb, _length_m(bridge), profile_interpolation,
                                     options.contact_length_m if options.method == "smc" else 0.0))
-    return identify_passage(bridge, nominal, record, passage, options,
-                            np.random.default_rng(seed), seed=seed)
+    res = identify_passage(bridge, nominal, record, passage, options,
+                           np.random.default_rng(seed), seed=seed)
+    if law is not None:
+        res = replace(res, choices=res.choices + (law.sentence(bridge.frequencies_hz),))
+    return res
+
+
+def _chain_bridge(model, fs_hz: float, measurement, options: IdentifyOptions,
+                  law: DampingLaw | None):
+    """The default method's modal bridge of a BridgeModel (every mode of the chain's band,
+    :func:`~fe_update.identify.forward.bridge_for_chain`) with the damping law's ratios."""
+    from fe_update.identify.forward import bridge_for_chain
+
+    modal = bridge_for_chain(model, fs_hz, measurement, mesh_refinement=options.mesh_refinement)
+    return with_damping(modal, law)
 
 
 def _length_m(bridge) -> float:
@@ -162,36 +200,33 @@ class RunFailure:
 def _identify_run(shared, job):
     """One run of a workbook (the unit of :func:`fe_update.parallel.map_units`): its
     IdentificationResult, or a :class:`RunFailure` when it cannot be identified."""
-    wb, bridge, options = shared
+    wb, bridge, options, law = shared
     run_id, seed = job
     try:
-        return identify_workbook_run(wb, bridge, run_id, options, seed=seed)
+        return identify_workbook_run(wb, bridge, run_id, options, seed=seed, damping=law)
     except (InputError, ModelError) as exc:
         return RunFailure(run_id, str(exc), getattr(exc, "misfit", None))
 
 
-def chain_bridge_for_runs(wb, bridge, options: IdentifyOptions):
-    """The modal bridge the default method builds for every run of ``wb``
-    (:func:`~fe_update.identify.forward.bridge_for_chain`), built once when the runs share
-    one sampling rate (one eigen solve instead of one per run and worker); ``bridge`` as it
-    is otherwise (a ModalBridge, another method, several rates, or no mode in the band: then
-    each run reports for itself)."""
-    from fe_update.identify.forward import bridge_for_chain
-    from fe_update.identify.passage import nominal_rate_hz
-
+def chain_bridge_for_runs(wb, bridge, options: IdentifyOptions, law: DampingLaw | None = None):
+    """The modal bridge the default method builds for every run of ``wb`` (see
+    :func:`_chain_bridge`; ``law``: its damping), built once when the runs share one sampling
+    rate (one eigen solve instead of one per run and worker); ``bridge`` as it is otherwise
+    (a ModalBridge, another method, several rates, or no mode in the band: then each run
+    reports for itself)."""
     rates = {nominal_rate_hz(run.record.time_s) for run in wb.runs}  # as each run's problem
     if options.method != "smc" or hasattr(bridge, "omega") or len(rates) != 1:
         return bridge
     mo = with_workbook_band(options, wb.test_info).measurement
     try:
-        return bridge_for_chain(bridge, rates.pop(), mo, mesh_refinement=options.mesh_refinement)
+        return _chain_bridge(bridge, rates.pop(), mo, options, law)
     except (InputError, ValueError):  # each run then reports it for itself
         return bridge
 
 
 def identify_all_runs(wb, bridge, options: IdentifyOptions, seed: int = 0,
-                      progress=None, scheduler: str | None = None, jobs: int = 1
-                      ) -> tuple[list, list[RunFailure]]:
+                      progress=None, scheduler: str | None = None, jobs: int = 1,
+                      measured=None) -> tuple[list, list[RunFailure]]:
     """Identify the truck of every run of ``wb`` over ``bridge`` (see
     :func:`identify_workbook_run`); one run that cannot be identified (bad run data, a
     record the model cannot explain) does not stop the others.
@@ -202,9 +237,12 @@ def identify_all_runs(wb, bridge, options: IdentifyOptions, seed: int = 0,
     ``progress`` (optional, :class:`fe_update.progress.Progress`) is told each run;
     ``scheduler`` (a Dask scheduler address) identifies the runs on that cluster, and
     ``jobs`` > 1 (or -1: every core) in that many local worker processes, with the same
-    numbers.
+    numbers. ``measured``: the measured modes whose damping the bridge gets with
+    ``options.bridge_damping = "measured"`` (:func:`measured_damping`; default the
+    workbook's ``modes`` sheet).
     """
-    bridge = chain_bridge_for_runs(wb, bridge, options)
+    law = measured_damping(wb, measured) if options.bridge_damping == "measured" else None
+    bridge = chain_bridge_for_runs(wb, bridge, options, law)
     units = [(run.run_id, seed + i) for i, run in enumerate(wb.runs)]
     what = f"({options.particles} particles, Model-{options.vehicle_model})"
     if scheduler or (jobs != 1 and len(units) > 1):
@@ -214,13 +252,13 @@ def identify_all_runs(wb, bridge, options: IdentifyOptions, seed: int = 0,
         if progress is not None:
             progress.stage(f"identifying the trucks of {len(units)} runs {where} {what}",
                            total=len(units))
-        outcomes = map_units(_identify_run, units, shared=(wb, bridge, options),
+        outcomes = map_units(_identify_run, units, shared=(wb, bridge, options, law),
                              scheduler=scheduler, jobs=jobs, progress=progress)
     else:
         outcomes = []
         for unit in units:
             if progress is not None:
                 progress.stage(f"identifying the truck of run {unit[0]} {what}")
-            outcomes.append(_identify_run((wb, bridge, options), unit))
+            outcomes.append(_identify_run((wb, bridge, options, law), unit))
     failures = [o for o in outcomes if isinstance(o, RunFailure)]
     return [o for o in outcomes if not isinstance(o, RunFailure)], failures

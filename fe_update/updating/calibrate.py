@@ -410,13 +410,16 @@ def _shape_jacobian(best: Round, objective: ModalObjective) -> np.ndarray | None
 @dataclass(frozen=True, eq=False)
 class MeasuredData:
     """Measured modes used as the target: frequencies (n_modes,), shapes (n_modes, n_sensors)
-    at ``sensor_xy`` (n_sensors, 2), and where they came from ("modes sheet" or "OMA")."""
+    at ``sensor_xy`` (n_sensors, 2), where they came from ("modes sheet" or "OMA"), and
+    their damping ratios (n_modes,; nan where not measured), which the updating does not
+    use (the identification can: ``--bridge-damping measured``)."""
 
     frequencies_hz: np.ndarray
     shapes: np.ndarray
     sensor_ids: tuple[str, ...]
     sensor_xy: np.ndarray
     source: str
+    damping_ratios: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -480,7 +483,7 @@ def measured_modes(workbook, use_oma: bool = False, guide=None) -> MeasuredData:
         m = workbook.modes
         return MeasuredData(np.asarray(m.frequencies_hz, float), np.asarray(m.shapes, float),
                             tuple(m.sensor_ids), _sensor_positions(workbook, m.sensor_ids),
-                            "sheet 'modes'")
+                            "sheet 'modes'", np.asarray(m.damping_ratios, float))
     if workbook.ambient is None:
         raise InputError(f"{workbook.path}: no modal data: the workbook has no 'modes' sheet "
                          "and no 'ambient' record; add one of them")
@@ -491,7 +494,7 @@ def measured_modes(workbook, use_oma: bool = False, guide=None) -> MeasuredData:
                          guide_shapes=None if guide is None else guide.shapes)
     return MeasuredData(np.asarray(oma.frequencies_hz, float), np.asarray(oma.shapes.real),
                         tuple(oma.sensor_ids), _sensor_positions(workbook, oma.sensor_ids),
-                        "OMA of sheet 'ambient' (SSI-cov)")
+                        "OMA of sheet 'ambient' (SSI-cov)", np.asarray(oma.damping_ratios, float))
 
 
 def parameter_space(model: BridgeModel) -> ParameterSpace:
@@ -620,7 +623,8 @@ def update_bridge_model(model: BridgeModel, workbook, *, workbook_name: str,
                    "the [update] bounds and the measured modes", updated_parameters=cal.updated,
                    updated_frequencies_hz=cal.updated_hz, updated_mac=cal.updated_mac)
     measured = MeasuredData(meas.frequencies_hz[order], meas.shapes[order], meas.sensor_ids,
-                            meas.sensor_xy, meas.source)
+                            meas.sensor_xy, meas.source,
+                            None if meas.damping_ratios is None else meas.damping_ratios[order])
     stamp = timestamp or datetime.now(UTC).isoformat(timespec="seconds")
     return CalibrationResult(
         calibration=cal, measured=measured, initial_model=model,

@@ -44,7 +44,7 @@ LIMITS = {**dict.fromkeys(SPRUNG, 0.03), **dict.fromkeys(STIFF, 0.10),
           **dict.fromkeys(DAMP, 0.20), **dict.fromkeys(CORNERS, 0.10)}
 
 
-def identify_case(case: str) -> list[dict]:
+def identify_case(case: str, bridge_damping: str = "model") -> list[dict]:
     """Identify every run of one acceptance workbook; one row per run and parameter."""
     truth = json.loads((DATA / f"{case}.truth.json").read_text())
     model = true_model(load_model(ROOT / "models" / "example_bridge.toml"),
@@ -54,8 +54,8 @@ def identify_case(case: str) -> list[dict]:
     rows = []
     asserted = CORNERS if vm == 3 else SPRUNG + STIFF + DAMP
     for i, run in enumerate(wb.runs):
-        res = identify_workbook_run(wb, model, run.run_id, IdentifyOptions(vehicle_model=vm),
-                                    seed=i)
+        options = IdentifyOptions(vehicle_model=vm, bridge_damping=bridge_damping)
+        res = identify_workbook_run(wb, model, run.run_id, options, seed=i)
         for j, name in enumerate(res.names):
             if name in asserted:
                 t = truth["truck"][name]
@@ -67,16 +67,15 @@ def identify_case(case: str) -> list[dict]:
     return rows
 
 
-@pytest.fixture(scope="module")
-def identified():
+def identify_all(bridge_damping: str, results: Path) -> list[dict]:
     """Every case identified once (two processes: the cases are independent)."""
     cases = MODEL1 + MODEL3
     if not cases:
         pytest.fail("no acceptance records in tests/identify/data (run "
                     "tools/make_identify_records.py)")
-    per_case = Parallel(n_jobs=2)(delayed(identify_case)(c) for c in cases)
+    per_case = Parallel(n_jobs=2)(delayed(identify_case)(c, bridge_damping) for c in cases)
     rows = [r for case in per_case for r in case]
-    RESULTS.write_text(json.dumps(rows, indent=1))  # the figures, kept for the README
+    results.write_text(json.dumps(rows, indent=1))  # the figures, kept for the README
     for r in rows:
         r["error"] = r["mean"] / r["truth"] - 1.0
         r["z"] = (r["mean"] - r["truth"]) / r["std"]
@@ -84,6 +83,18 @@ def identified():
         print(f"{r['case']:14s} {r['run']} {r['parameter']:32s} error {100 * r['error']:7.2f} % "
               f"z {r['z']:6.2f} covered {r['covered']} eta {r['eta']:.2f}")
     return rows
+
+
+@pytest.fixture(scope="module")
+def identified():
+    """Every case identified with the default options."""
+    return identify_all("model", RESULTS)
+
+
+@pytest.fixture(scope="module")
+def identified_measured():
+    """Every case identified with the bridge damping of the workbook's measured modes."""
+    return identify_all("measured", RESULTS.with_name(RESULTS.stem + "_measured.json"))
 
 
 def _model1(rows):
@@ -144,3 +155,20 @@ def test_model3_suspension_stiffnesses_within_10pct(identified):
     assert len(rows) == 4 * 4
     bad = [r for r in rows if abs(r["error"]) > 0.10]
     assert not bad, bad
+
+
+@pytest.mark.slow
+def test_measured_bridge_damping_puts_every_damper_within_20pct(identified_measured):
+    """With ``bridge_damping = 'measured'`` (a Rayleigh law fitted to each workbook's modes
+    sheet, whose ratios carry a 20 % OMA scatter about the true bridge's damping), measured:
+    the Model-1 dampers 40/40 within 20 % (max 15.1 %; with the model file's ratio 38/40,
+    max 23.5 %), the sprung masses 40/40 within 3 %, the Model-3 corners 14/16 within 10 %
+    (max 11.5 %), and no (run, parameter) pair beyond 3.4 std. The suspensions are not
+    better: 33/40 within 10 % (max 15.6 %). Asserted: the dampers and masses within the
+    issue's limits, and the pairs beyond 3 std as the default guard."""
+    rows = _model1(identified_measured)
+    bad = [r for r in rows if r["parameter"] in DAMP + SPRUNG
+           and abs(r["error"]) > LIMITS[r["parameter"]]]
+    assert not bad, bad
+    z = np.array([abs(r["z"]) for r in identified_measured])
+    assert np.mean(z > 3.0) <= 0.03 and z.max() <= 4.0, sorted(z)[-5:]

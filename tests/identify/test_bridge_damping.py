@@ -1,0 +1,113 @@
+"""The bridge's damping law from measured modes (fe_update.identify.bridge_damping)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fe_update.identify.bridge_damping import (
+    ZETA_MAX,
+    ZETA_MIN,
+    rayleigh_fit,
+    with_damping,
+)
+from fe_update.identify.options import IdentifyOptions
+from fe_update.identify.workbook_runs import chain_bridge_for_runs, measured_damping
+from fe_update.vbi.bridge import beam_bridge
+from fe_update.workbook import read_workbook
+
+DATA = Path(__file__).resolve().parent / "data"
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_two_modes_give_chopras_rayleigh_coefficients():
+    """Reference: Chopra (2012), eq. 11.4.9: the Rayleigh law through two modes of equal
+    damping zeta has alpha = zeta 2 w1 w2 / (w1 + w2), beta = zeta 2 / (w1 + w2)."""
+    f, zeta = np.array([2.5, 21.0]), 0.03
+    w1, w2 = 2 * np.pi * f
+    law = rayleigh_fit(f, [zeta, zeta])
+    assert law.alpha == pytest.approx(zeta * 2 * w1 * w2 / (w1 + w2), rel=1e-9)
+    assert law.beta == pytest.approx(zeta * 2 / (w1 + w2), rel=1e-9)
+    # the law is least damped at sqrt(w1 w2), with zeta 2 sqrt(w1 w2) / (w1 + w2) there
+    f_min = np.sqrt(f[0] * f[1])
+    assert law.ratios([f_min])[0] == pytest.approx(zeta * 2 * np.sqrt(w1 * w2) / (w1 + w2))
+
+
+def test_many_exact_modes_recover_the_law_and_noise_is_averaged():
+    """Reference: the generating alpha, beta (zeta = alpha / 2w + beta w / 2, Chopra eq.
+    11.4.3); with 20 % scatter on 40 modes the fitted law stays within 10 % of it."""
+    alpha, beta = 0.6, 2.0e-4
+    f = np.linspace(3.0, 30.0, 40)
+    w = 2 * np.pi * f
+    exact = alpha / (2 * w) + beta * w / 2
+    law = rayleigh_fit(f, exact)
+    assert (law.alpha, law.beta) == pytest.approx((alpha, beta), rel=1e-9)
+    noisy = exact * (1 + 0.2 * np.random.default_rng(4).standard_normal(f.size))
+    fitted = rayleigh_fit(f, noisy).ratios(f)
+    assert np.max(np.abs(fitted / exact - 1)) < 0.10
+
+
+def test_no_law_without_two_measured_frequencies_and_ratios_are_clipped():
+    """One measured mode, or damping cells left empty (nan), determine no law; a law whose
+    ratios leave [ZETA_MIN, ZETA_MAX] is clipped there."""
+    assert rayleigh_fit([3.0], [0.02]) is None
+    assert rayleigh_fit([3.0, 9.0, 14.0], [0.02, np.nan, np.nan]) is None
+    assert rayleigh_fit([3.0, 3.0], [0.02, 0.03]) is None
+    law = rayleigh_fit([1.0, 2.0], [0.01, 0.02])  # beta only: zeta = 0.01 f
+    assert law.alpha == pytest.approx(0.0, abs=1e-12)
+    assert law.ratios([0.01, 1.0, 100.0]) == pytest.approx([ZETA_MIN, 0.01, ZETA_MAX])
+
+
+def test_with_damping_sets_every_mode_of_a_modal_bridge():
+    """Each mode of the bridge gets the law's ratio at its own frequency (the closed form of
+    the simply supported beam's frequencies, n^2 f1)."""
+    beam = beam_bridge(30.0, 2.0e10, 1.2e4, n_modes=6, damping_ratio=0.02)
+    law = rayleigh_fit([3.0, 30.0], [0.02, 0.02])
+    damped = with_damping(beam, law)
+    f = beam.frequencies_hz
+    w = 2 * np.pi * f
+    assert np.allclose(damped.damping_ratios, np.clip(law.alpha / (2 * w) + law.beta * w / 2,
+                                                      ZETA_MIN, ZETA_MAX))
+    assert np.array_equal(damped.frequencies_hz, f)
+    assert with_damping(beam, None) is beam
+
+
+def test_acceptance_modes_sheets_carry_the_true_bridges_damping():
+    """Reference: each record's truth (the generator's Rayleigh alpha, beta): over the six
+    acceptance workbooks the measured ratios scatter about the true ones as stated (20 %
+    std), and each workbook's fitted law is within 30 % of the truth from 3 to 30 Hz."""
+    ratios = []
+    for book in sorted(DATA.glob("*.xlsx")):
+        truth = json.loads(book.with_suffix(".truth.json").read_text())
+        alpha, beta = truth["bridge"]["rayleigh_alpha_beta"]
+        wb = read_workbook(book)
+        w = 2 * np.pi * wb.modes.frequencies_hz
+        ratios.append(wb.modes.damping_ratios / (alpha / (2 * w) + beta * w / 2))
+        law = measured_damping(wb)
+        wf = 2 * np.pi * np.linspace(3.0, 30.0, 10)
+        assert np.max(np.abs(law.ratios(wf / 2 / np.pi) / (alpha / (2 * wf) + beta * wf / 2)
+                             - 1)) < 0.30, book.name
+    r = np.concatenate(ratios)
+    assert abs(r.mean() - 1) < 3 * 0.2 / np.sqrt(r.size)
+    assert 0.12 < r.std() < 0.28
+
+
+@pytest.mark.slow
+def test_the_workbooks_law_reaches_the_chain_bridge():
+    """With bridge_damping = 'measured' the one modal bridge of a workbook's runs carries
+    the law fitted to its modes sheet, mode by mode (the law's closed form)."""
+    from fe_update.examples.field_test import true_model
+    from fe_update.model import load_model
+
+    wb = read_workbook(DATA / "model1_seed1.xlsx")
+    truth = json.loads((DATA / "model1_seed1.truth.json").read_text())
+    model = true_model(load_model(ROOT / "models" / "example_bridge.toml"),
+                       truth["bridge_changes"])
+    law = measured_damping(wb)
+    bridge = chain_bridge_for_runs(wb, model, IdentifyOptions(bridge_damping="measured"), law)
+    assert bridge.n_modes > 20
+    assert np.allclose(bridge.damping_ratios, law.ratios(bridge.frequencies_hz))
+    assert np.ptp(bridge.damping_ratios) > 0.005  # not one ratio for every mode
