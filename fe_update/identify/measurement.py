@@ -18,8 +18,12 @@ item 1), applied to the prediction, and the analysis band applied to record and 
    run-out), so both see the same edges.
 
 The VBI keeps every FE mode up to ``mode_cutoff_factor`` (1.5) x the cut-off (the lower of
-the anti-alias cut-off and ``lowpass_hz``): the modes above respond quasi-statically and are
-removed by the filter.
+the anti-alias cut-off and ``lowpass_hz``). The modes above are not negligible below the
+cut-off: a moving load's influence line has short features that they make, and on the
+acceptance records (README, issue 11) 3 x instead of 1.5 x took the worst sensor's 0.2-2 Hz
+residual at the true truck from 85 % to 38 % (4 x: no further change), at +3 s per
+identification; 1.5 x is kept as the default because 3 x did not improve the identified
+parameters there.
 """
 
 from __future__ import annotations

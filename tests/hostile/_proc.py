@@ -71,8 +71,16 @@ def _env() -> dict:
 
 
 def start(args: list[str], cwd: Path = ROOT) -> subprocess.Popen:
+    """The command as a user's terminal starts it: SIGINT at its default disposition even
+    when the test suite itself runs as a background job (which inherits SIGINT ignored, and
+    Python then installs no KeyboardInterrupt handler)."""
     return subprocess.Popen([PYTHON, *args], cwd=cwd, env=_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, start_new_session=True)
+                            stderr=subprocess.PIPE, start_new_session=True,
+                            preexec_fn=_default_sigint)
+
+
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _read_until(proc: subprocess.Popen, trigger: str, timeout: float) -> tuple[str, str]:
