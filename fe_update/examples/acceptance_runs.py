@@ -7,7 +7,7 @@ end), one road realisation with its survey, one weighing. Cases differ by their 
 survey, weighing, noise) and truck (Model-1 or Model-3). The workbook has a ``modes`` sheet
 (the first 8 modes of the true model on its own mesh at the sensors, scaled to a unit
 largest ordinate, with the true bridge's damping of each mode as an OMA would estimate it:
-:func:`measured_damping`) in place of an ambient record: the
+:func:`oma_damping_estimates`) in place of an ambient record: the
 acceptance is about the runs, and the identification reads only the sheet's damping (its
 law for the bridge modes). ``tools/make_identify_records.py`` writes them; the tests read
 them.
@@ -60,7 +60,7 @@ TRUCKS = {"model1": TRUE_MODEL1, "model3": TRUE_MODEL3}
 OMA_DAMPING_SCATTER = 0.2
 
 
-def measured_damping(frequencies_hz, truth: dict, seed: int) -> np.ndarray:
+def oma_damping_estimates(frequencies_hz, truth: dict, seed: int) -> np.ndarray:
     """Damping ratios (n,) of the ``modes`` sheet: the true bridge's Rayleigh damping at each
     mode (the chain's alpha, beta in ``truth['bridge']``) with a relative error of
     OMA_DAMPING_SCATTER (std) from the stream ``default_rng([seed, 3])`` (not the records'),
@@ -104,7 +104,7 @@ def modes_sheet(true, sensors, truth: dict, seed: int) -> MeasuredModes:
     modes = modal_analysis(true, 8)
     shapes = modes.vertical_at(np.array([[s.x_m, s.y_m] for s in sensors]))
     return MeasuredModes(frequencies_hz=np.round(modes.frequencies_hz, 4),
-                         damping_ratios=measured_damping(modes.frequencies_hz, truth, seed),
+                         damping_ratios=oma_damping_estimates(modes.frequencies_hz, truth, seed),
                          shapes=np.round(shapes / np.abs(shapes).max(axis=1, keepdims=True), 5),
                          sensor_ids=tuple(s.sensor_id for s in sensors),
                          mode_numbers=tuple(range(1, modes.n_modes + 1)))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from fe_update.identify.measurement import MeasurementOptions
 from fe_update.identify.priors import PriorSet
@@ -98,6 +98,13 @@ class IdentifyOptions(BaseModel):
     refine_substeps: int = Field(default=16, ge=1, le=50)
     refine_proposal_scale: float = Field(default=1.5, ge=1.0, le=5.0)
     priors: PriorSet | None = None
+
+    @model_validator(mode="after")
+    def _damping_needs_smc(self) -> IdentifyOptions:
+        if self.bridge_damping == "measured" and self.method != "smc":
+            raise ValueError("bridge_damping = 'measured' is an option of the smc method; the "
+                             "bootstrap filter keeps the model file's ratio")
+        return self
 
     @field_validator("anneal")
     @classmethod

@@ -43,6 +43,9 @@ def identify_options(vehicle_model: int = 1, particles: int | None = None,
                      lowpass_hz: float | None = None,
                      bridge_damping: str = "model") -> IdentifyOptions:
     """Validated :class:`IdentifyOptions`; a bad value is a one-line InputError naming its flag."""
+    if bridge_damping == "measured" and method != "smc":
+        raise InputError(f"--bridge-damping measured: an option of the smc method, not of "
+                         f"--method {method}; expected --method smc or --bridge-damping model")
     try:
         band = MeasurementOptions(highpass_hz=highpass_hz, lowpass_hz=lowpass_hz)
         return IdentifyOptions(vehicle_model=vehicle_model, n_particles=particles,
@@ -113,6 +116,11 @@ def surveyed_road(wb, length_m, interpolation: str = "cubic", contact_length_m: 
     return build_road(x, None, left[None], right[None], 1, contact_length_m)
 
 
+#: the report's sentence when ``--bridge-damping measured`` finds no law
+NO_LAW = ("Bridge damping: the measured modes determine no damping law (fewer than two modes "
+          "with a damping ratio), so every mode keeps the model file's ratio.")
+
+
 def measured_damping(wb, measured=None) -> DampingLaw | None:
     """The bridge's damping law (:mod:`fe_update.identify.bridge_damping`) from the measured
     modes: ``measured`` (an object with ``frequencies_hz`` and ``damping_ratios``, e.g. the
@@ -123,23 +131,29 @@ def measured_damping(wb, measured=None) -> DampingLaw | None:
     return rayleigh_fit(modes.frequencies_hz, modes.damping_ratios)
 
 
+#: ``damping`` of :func:`identify_workbook_run`: the law of the workbook's own ``modes`` sheet
+FROM_WORKBOOK = "workbook"
+
+
 def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptions,
                           seed: int = 0, profile_interpolation: str = "cubic",
-                          damping: DampingLaw | None = None):
+                          damping: DampingLaw | None | str = FROM_WORKBOOK):
     """Identify the truck of one run of workbook ``wb`` over ``bridge``: a ModalBridge, or
     the (calibrated) BridgeModel, whose modes the method then chooses.
 
     Uses the run's speed, lane, direction and entry time, its ``vehicles`` row and the
     ``profile`` sheet where present (``profile_interpolation``: see :func:`surveyed_road`).
     With ``options.bridge_damping = "measured"`` the default method gives the bridge's modes
-    the damping law ``damping`` (default: :func:`measured_damping` of the workbook); with
-    ``"model"`` (the default) they keep the bridge's own ratios (the model file's). Returns an :class:`~fe_update.identify.result.IdentificationResult`.
+    the damping law ``damping`` (default FROM_WORKBOOK: :func:`measured_damping` of the
+    workbook; None: the measured modes gave none, and the report says so); with ``"model"``
+    (the default) they keep the bridge's own ratios (the model file's). Returns an :class:`~fe_update.identify.result.IdentificationResult`.
     """
     run_ = select_run(wb, run_id)
     options = with_workbook_band(options, wb.test_info)
+    measured = options.method == "smc" and options.bridge_damping == "measured"
     law = None
-    if options.method == "smc" and options.bridge_damping == "measured":
-        law = damping if damping is not None else measured_damping(wb)
+    if measured:
+        law = measured_damping(wb) if damping == FROM_WORKBOOK else damping
     if law is not None:
         bridge = (with_damping(bridge, law) if hasattr(bridge, "omega") else
                   _chain_bridge(bridge, nominal_rate_hz(run_.record.time_s),
@@ -159,8 +173,9 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
                                     options.contact_length_m if options.method == "smc" else 0.0))
     res = identify_passage(bridge, nominal, record, passage, options,
                            np.random.default_rng(seed), seed=seed)
-    if law is not None:
-        res = replace(res, choices=res.choices + (law.sentence(bridge.frequencies_hz),))
+    if measured:
+        res = replace(res, choices=res.choices + (
+            law.sentence(bridge.frequencies_hz) if law is not None else NO_LAW,))
     return res
 
 

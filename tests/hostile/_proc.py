@@ -71,16 +71,19 @@ def _env() -> dict:
 
 
 def start(args: list[str], cwd: Path = ROOT) -> subprocess.Popen:
-    """The command as a user's terminal starts it: SIGINT at its default disposition even
-    when the test suite itself runs as a background job (which inherits SIGINT ignored, and
-    Python then installs no KeyboardInterrupt handler)."""
-    return subprocess.Popen([PYTHON, *args], cwd=cwd, env=_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, start_new_session=True,
-                            preexec_fn=_default_sigint)
-
-
-def _default_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    """The command as a user's terminal starts it: SIGINT not ignored, even when the test
+    suite itself runs as a background job (which inherits SIGINT ignored, and a Python child
+    then installs no KeyboardInterrupt handler). The exec resets a handled signal to its
+    default, so the suite's own disposition is lifted only around the start."""
+    ignored = signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+    if ignored:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        return subprocess.Popen([PYTHON, *args], cwd=cwd, env=_env(), stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, start_new_session=True)
+    finally:
+        if ignored:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _read_until(proc: subprocess.Popen, trigger: str, timeout: float) -> tuple[str, str]:

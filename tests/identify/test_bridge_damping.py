@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -62,8 +63,7 @@ def test_no_law_without_two_measured_frequencies_and_ratios_are_clipped():
 
 
 def test_with_damping_sets_every_mode_of_a_modal_bridge():
-    """Each mode of the bridge gets the law's ratio at its own frequency (the closed form of
-    the simply supported beam's frequencies, n^2 f1)."""
+    """Each mode of the bridge gets the law's closed-form ratio at its own frequency."""
     beam = beam_bridge(30.0, 2.0e10, 1.2e4, n_modes=6, damping_ratio=0.02)
     law = rayleigh_fit([3.0, 30.0], [0.02, 0.02])
     damped = with_damping(beam, law)
@@ -109,5 +109,65 @@ def test_the_workbooks_law_reaches_the_chain_bridge():
     law = measured_damping(wb)
     bridge = chain_bridge_for_runs(wb, model, IdentifyOptions(bridge_damping="measured"), law)
     assert bridge.n_modes > 20
-    assert np.allclose(bridge.damping_ratios, law.ratios(bridge.frequencies_hz))
+    w = bridge.omega
+    assert np.allclose(bridge.damping_ratios,
+                       np.clip(law.alpha / (2 * w) + law.beta * w / 2, ZETA_MIN, ZETA_MAX))
     assert np.ptp(bridge.damping_ratios) > 0.005  # not one ratio for every mode
+
+
+@dataclass(frozen=True)
+class _Stub:
+    choices: tuple = ()
+
+
+def _capture_bridges(monkeypatch) -> list:
+    """identify_passage replaced by a stub that keeps the bridge it is given."""
+    import fe_update.identify.workbook_runs as wr
+
+    seen = []
+
+    def fake(bridge, *args, **kwargs):
+        seen.append(bridge)
+        return _Stub()
+
+    monkeypatch.setattr(wr, "identify_passage", fake)
+    return seen
+
+
+def test_the_option_decides_which_damping_the_runs_get(monkeypatch):
+    """identify_all_runs with bridge_damping 'measured' hands every run a bridge whose
+    ratios are the Rayleigh closed form of the sheet's fitted law and says so in the report;
+    'model' keeps the given ratios; a sheet without damping gives the 'no law' sentence."""
+    from dataclasses import replace
+
+    from fe_update.identify.workbook_runs import NO_LAW, identify_all_runs
+
+    wb = read_workbook(DATA / "model1_seed1.xlsx")
+    beam = beam_bridge(33.0, 2.0e10, 1.2e4, n_modes=6, damping_ratio=0.02)
+    seen = _capture_bridges(monkeypatch)
+    law = rayleigh_fit(wb.modes.frequencies_hz, wb.modes.damping_ratios)
+    results, failures = identify_all_runs(wb, beam, IdentifyOptions(bridge_damping="measured"))
+    assert not failures and len(seen) == len(wb.runs)
+    w = beam.omega
+    for bridge in seen:
+        assert np.allclose(bridge.damping_ratios, law.alpha / (2 * w) + law.beta * w / 2)
+    assert all(r.choices[-1].startswith("Bridge damping: a Rayleigh law") for r in results)
+    seen.clear()
+    results, _ = identify_all_runs(wb, beam, IdentifyOptions())
+    assert all(np.array_equal(b.damping_ratios, beam.damping_ratios) for b in seen)
+    assert all(r.choices == () for r in results)
+    no_damping = np.full(wb.modes.damping_ratios.size, np.nan)
+    blank = replace(wb, modes=replace(wb.modes, damping_ratios=no_damping))
+    results, _ = identify_all_runs(blank, beam, IdentifyOptions(bridge_damping="measured"))
+    assert all(r.choices == (NO_LAW,) for r in results)
+
+
+def test_measured_damping_is_refused_for_the_bootstrap_filter():
+    """One line naming the flag (the bootstrap filter has its own bridge)."""
+    from fe_update.errors import InputError
+    from fe_update.identify.workbook_runs import identify_options
+
+    with pytest.raises(InputError, match="--bridge-damping measured"):
+        identify_options(method="bootstrap", bridge_damping="measured")
+    with pytest.raises(ValueError, match="smc method"):
+        IdentifyOptions(method="bootstrap", bridge_damping="measured")
