@@ -146,7 +146,9 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
     With ``options.bridge_damping = "measured"`` the default method gives the bridge's modes
     the damping law ``damping`` (default FROM_WORKBOOK: :func:`measured_damping` of the
     workbook; None: the measured modes gave none, and the report says so); with ``"model"``
-    (the default) they keep the bridge's own ratios (the model file's). Returns an :class:`~fe_update.identify.result.IdentificationResult`.
+    (the default) they keep the bridge's own ratios (the model file's).
+
+    Returns an :class:`~fe_update.identify.result.IdentificationResult`.
     """
     run_ = select_run(wb, run_id)
     options = with_workbook_band(options, wb.test_info)
