@@ -27,6 +27,7 @@ from fe_update.examples.independent_runs import (
     RunSpec,
     make_independent_runs,
 )
+from fe_update.vbi.direct_fe import rayleigh_damping_ratios
 from fe_update.workbook import FieldWorkbook, MeasuredModes, TestInfo
 
 #: the true bridge: the shipped example's stated changes on models/example_bridge.toml
@@ -65,10 +66,9 @@ def oma_damping_estimates(frequencies_hz, truth: dict, seed: int) -> np.ndarray:
     mode (the chain's alpha, beta in ``truth['bridge']``) with a relative error of
     OMA_DAMPING_SCATTER (std) from the stream ``default_rng([seed, 3])`` (not the records'),
     rounded to 1e-5."""
-    alpha, beta = truth["bridge"]["rayleigh_alpha_beta"]
-    omega = 2 * np.pi * np.asarray(frequencies_hz, float)
-    err = 1.0 + OMA_DAMPING_SCATTER * np.random.default_rng([seed, 3]).standard_normal(omega.size)
-    return np.round((alpha / (2 * omega) + beta * omega / 2) * err, 5)
+    true = rayleigh_damping_ratios(frequencies_hz, *truth["bridge"]["rayleigh_alpha_beta"])
+    err = 1.0 + OMA_DAMPING_SCATTER * np.random.default_rng([seed, 3]).standard_normal(true.size)
+    return np.round(true * err, 5)
 
 
 @dataclass(frozen=True)

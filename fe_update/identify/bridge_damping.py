@@ -24,6 +24,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.optimize import nnls
 
+from fe_update.vbi.direct_fe import rayleigh_damping_ratios
+
 #: bounds of the ratios the law gives a mode
 ZETA_MIN, ZETA_MAX = 0.002, 0.15
 
@@ -41,8 +43,7 @@ class DampingLaw:
 
     def ratios(self, frequencies_hz) -> np.ndarray:
         """Damping ratios (n,) at frequencies (n,) Hz, clipped to [ZETA_MIN, ZETA_MAX]."""
-        f = np.asarray(frequencies_hz, float)
-        zeta = self.alpha / (4 * np.pi * f) + self.beta * np.pi * f
+        zeta = rayleigh_damping_ratios(frequencies_hz, self.alpha, self.beta)
         return np.clip(zeta, ZETA_MIN, ZETA_MAX)
 
     def sentence(self, frequencies_hz) -> str:

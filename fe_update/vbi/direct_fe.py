@@ -36,10 +36,15 @@ def rayleigh_coefficients(zeta: float, f1_hz: float, f2_hz: float) -> tuple[floa
 
 
 def rayleigh_ratios(frequencies_hz, zeta: float, f1_hz: float, f2_hz: float) -> np.ndarray:
-    """Modal damping ratios zeta_k = alpha/(2 w_k) + beta w_k/2 implied by Rayleigh damping."""
-    a, b = rayleigh_coefficients(zeta, f1_hz, f2_hz)
+    """Modal damping ratios of the Rayleigh damping with ratio zeta at f1 and f2."""
+    return rayleigh_damping_ratios(frequencies_hz, *rayleigh_coefficients(zeta, f1_hz, f2_hz))
+
+
+def rayleigh_damping_ratios(frequencies_hz, alpha: float, beta: float) -> np.ndarray:
+    """Modal damping ratios zeta_k = alpha/(2 w_k) + beta w_k/2 (n,) of C = alpha M + beta K
+    at frequencies (n,) Hz (Chopra 2012, eq. 11.4.3)."""
     w = 2 * np.pi * np.asarray(frequencies_hz, float)
-    return a / (2 * w) + b * w / 2
+    return alpha / (2 * w) + beta * w / 2
 
 
 @dataclass(frozen=True)
