@@ -102,8 +102,9 @@ class IdentifyOptions(BaseModel):
     @model_validator(mode="after")
     def _damping_needs_smc(self) -> IdentifyOptions:
         if self.bridge_damping == "measured" and self.method != "smc":
-            raise ValueError("bridge_damping = 'measured' is an option of the smc method; the "
-                             "bootstrap filter keeps the model file's ratio")
+            raise ValueError(f"--bridge-damping measured is an option of --method smc, not of "
+                             f"--method {self.method} (the bootstrap filter keeps the model "
+                             f"file's ratio)")
         return self
 
     @field_validator("anneal")

@@ -43,22 +43,29 @@ def identify_options(vehicle_model: int = 1, particles: int | None = None,
                      lowpass_hz: float | None = None,
                      bridge_damping: str = "model") -> IdentifyOptions:
     """Validated :class:`IdentifyOptions`; a bad value is a one-line InputError naming its flag."""
-    if bridge_damping == "measured" and method != "smc":
-        raise InputError(f"--bridge-damping measured: an option of the smc method, not of "
-                         f"--method {method}; expected --method smc or --bridge-damping model")
     try:
         band = MeasurementOptions(highpass_hz=highpass_hz, lowpass_hz=lowpass_hz)
+    except ValueError as exc:
+        raise _option_error(exc, "measurement") from None
+    try:
         return IdentifyOptions(vehicle_model=vehicle_model, n_particles=particles,
                                noise_ratio=noise_ratio, prior_width=prior_width,
                                substeps=substeps, method=method, measurement=band,
                                bridge_damping=bridge_damping)
     except ValueError as exc:
-        err = exc.errors()[0] if hasattr(exc, "errors") else None
-        if err is None:
-            raise InputError(f"identify options: {exc}") from None
-        loc = str(err["loc"][0]) if err["loc"] else "measurement"
-        flag = OPTION_FLAGS.get(loc, loc)
-        raise InputError(f"{flag} = {err.get('input')!r}: {err['msg']}") from None
+        raise _option_error(exc, None) from None
+
+
+def _option_error(exc: ValueError, model_key: str | None) -> InputError:
+    """The one line of a refused option: its flag and value, or for a rule across options
+    (a model validator of IdentifyOptions, ``model_key`` None) the rule's own message."""
+    err = exc.errors()[0] if hasattr(exc, "errors") else None
+    if err is None:
+        return InputError(f"identify options: {exc}")
+    if not err["loc"] and model_key is None:
+        return InputError(f"identify options: {err['msg'].removeprefix('Value error, ')}")
+    loc = str(err["loc"][0]) if err["loc"] else model_key
+    return InputError(f"{OPTION_FLAGS.get(loc, loc)} = {err.get('input')!r}: {err['msg']}")
 
 
 def with_workbook_band(options: IdentifyOptions, test_info) -> IdentifyOptions:

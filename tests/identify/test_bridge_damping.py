@@ -169,5 +169,5 @@ def test_measured_damping_is_refused_for_the_bootstrap_filter():
 
     with pytest.raises(InputError, match="--bridge-damping measured"):
         identify_options(method="bootstrap", bridge_damping="measured")
-    with pytest.raises(ValueError, match="smc method"):
+    with pytest.raises(ValueError, match="an option of --method smc"):
         IdentifyOptions(method="bootstrap", bridge_damping="measured")
