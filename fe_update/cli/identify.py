@@ -52,6 +52,10 @@ def register(subparsers) -> None:
                    help="bridge modal damping of the smc method: model (the model file's ratio, "
                         "default) or measured (a Rayleigh law fitted to the measured modes' "
                         "damping)")
+    p.add_argument("--survey-filter", choices=("wiener", "none"), default="wiener",
+                   help="road under the wheels of the smc method: wiener (the survey's Wiener "
+                        "estimate, which removes its error's bias, default) or none (the "
+                        "survey as it is)")
     p.add_argument("--noise-ratio", type=float, default=0.05,
                    help="noise std as a fraction of the record RMS (default 0.05)")
     p.add_argument("--prior-width", type=float, default=0.5,
@@ -69,7 +73,7 @@ def register(subparsers) -> None:
 def _options(args):
     return identify_options(args.vehicle_model, args.particles, args.noise_ratio,
                             args.prior_width, args.substeps, args.method, args.highpass_hz,
-                            args.lowpass_hz, args.bridge_damping)
+                            args.lowpass_hz, args.bridge_damping, args.survey_filter)
 
 
 def identification_bridge(model, modes: int | None, method: str):

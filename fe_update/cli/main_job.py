@@ -54,6 +54,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="bridge modal damping of the identification (smc): model (the model file's ratio, "
                         "default) or measured (a Rayleigh law fitted to the measured modes' "
                         "damping)")
+    g.add_argument("--survey-filter", choices=("wiener", "none"), default="wiener",
+                   help="road under the wheels of the smc method: wiener (the survey's Wiener "
+                        "estimate, which removes its error's bias, default) or none (the "
+                        "survey as it is)")
     g.add_argument("--vehicle-model", type=int, default=1, choices=(1, 2, 3),
                    help="vehicle model identified (default 1: two lumped masses)")
     add_budget_arguments(parser)
@@ -71,7 +75,8 @@ def check_runs(workbook, model, args) -> None:
         return
     check_runs_on_deck(workbook, model, args.model)
     options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles,
-                               method=args.method, bridge_damping=args.bridge_damping)
+                               method=args.method, bridge_damping=args.bridge_damping,
+                               survey_filter=args.survey_filter)
     for run in workbook.runs:
         require(identify_estimate(workbook, run, options, model.geometry.total_length_m,
                                   None))
@@ -88,7 +93,8 @@ def identify_runs(workbook, model, args, measured=None) -> tuple[list, list]:
     from fe_update.parallel import scheduler_address
 
     options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles,
-                               method=args.method, bridge_damping=args.bridge_damping)
+                               method=args.method, bridge_damping=args.bridge_damping,
+                               survey_filter=args.survey_filter)
     seed = 0 if args.seed is None else int(args.seed)
     progress = TerminalProgress(quiet=args.no_progress)
     with about(args.model):

@@ -27,9 +27,12 @@ class IdentifyOptions(BaseModel):
     few decay times of the truck's bounce, so that it arrives moving as the road made it
     move); mesh_refinement : the bridge's modes come from the model on a mesh this many times
     finer than its file's (smc; :func:`~fe_update.identify.forward.bridge_for_chain`: the
-    mesh correction of a calibrated model); contact_length_m : the tyre patch the surveyed road is averaged over (smc; default
-    0.25 m, a loaded truck tyre's contact length is 0.2-0.3 m: the wavelengths shorter than it
-    do not reach the axle, while a survey every 0.1 m holds them); prewarp :
+    mesh correction of a calibrated model); contact_length_m : the length of the tyre's
+    raised-cosine patch over which the wheel sees the road (smc; default 0.25 m, a loaded
+    truck tyre's contact length is 0.2-0.3 m: the wavelengths shorter than it do not reach
+    the axle, while a survey every 0.1 m holds them); survey_filter : ``wiener`` (default:
+    the road is the survey's Wiener estimate, which removes the survey error's attenuation
+    bias) or ``none`` (smc; :mod:`fe_update.identify.survey`); prewarp :
     pre-warp the bridge modes for the Newmark step (smc; :func:`~fe_update.identify.forward.
     prewarped`); band_hz : width of the frequency bands with their own error covariance
     (smc);
@@ -74,6 +77,7 @@ class IdentifyOptions(BaseModel):
     tyre_factor: float = Field(default=1.5, gt=1.0, le=4.0)
     approach_m: float = Field(default=30.0, ge=0.0, le=200.0)
     contact_length_m: float = Field(default=0.25, ge=0.0, le=1.0)
+    survey_filter: Literal["wiener", "none"] = "wiener"
     prewarp: bool = True
     mesh_refinement: float = Field(default=1.5, ge=1.0, le=4.0)
     bridge_damping: Literal["model", "measured"] = "model"

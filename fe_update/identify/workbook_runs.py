@@ -33,7 +33,7 @@ OPTION_FLAGS = {"vehicle_model": "--vehicle-model", "n_particles": "--particles"
                 "noise_ratio": "--noise-ratio", "prior_width": "--prior-width",
                 "substeps": "--substeps", "method": "--method", "highpass_hz": "--highpass-hz",
                 "lowpass_hz": "--lowpass-hz", "measurement": "--highpass-hz/--lowpass-hz",
-                "bridge_damping": "--bridge-damping"}
+                "bridge_damping": "--bridge-damping", "survey_filter": "--survey-filter"}
 
 
 def identify_options(vehicle_model: int = 1, particles: int | None = None,
@@ -41,7 +41,8 @@ def identify_options(vehicle_model: int = 1, particles: int | None = None,
                      substeps: int | None = None, method: str = "smc",
                      highpass_hz: float | None = None,
                      lowpass_hz: float | None = None,
-                     bridge_damping: str = "model") -> IdentifyOptions:
+                     bridge_damping: str = "model",
+                     survey_filter: str = "wiener") -> IdentifyOptions:
     """Validated :class:`IdentifyOptions`; a bad value is a one-line InputError naming its flag."""
     try:
         band = MeasurementOptions(highpass_hz=highpass_hz, lowpass_hz=lowpass_hz)
@@ -51,7 +52,7 @@ def identify_options(vehicle_model: int = 1, particles: int | None = None,
         return IdentifyOptions(vehicle_model=vehicle_model, n_particles=particles,
                                noise_ratio=noise_ratio, prior_width=prior_width,
                                substeps=substeps, method=method, measurement=band,
-                               bridge_damping=bridge_damping)
+                               bridge_damping=bridge_damping, survey_filter=survey_filter)
     except ValueError as exc:
         raise _option_error(exc, None) from None
 
@@ -99,28 +100,31 @@ def select_run(wb, run_id: str | None):
                      f"{[r.run_id for r in wb.runs]}")
 
 
-def surveyed_road(wb, length_m, interpolation: str = "cubic", contact_length_m: float = 0.0):
-    """Road under the wheels: the ``profile`` sheet resampled on a ROAD_DX_M grid by a cubic
-    spline (end values held beyond the survey), or a smooth road without one; averaged over
-    the tyre contact length ``contact_length_m`` when it is > 0 (a tyre envelops the
-    wavelengths shorter than its patch; :func:`fe_update.vbi.profile.tyre_smoothing`).
+def surveyed_road(wb, length_m, interpolation: str = "cubic", contact_length_m: float = 0.0,
+                  wiener: bool = False):
+    """Road under the wheels and the report's sentence on it (None without a survey): the
+    ``profile`` sheet resampled on a ROAD_DX_M grid by a cubic spline (end values held beyond
+    the survey), or a smooth road without one. With ``wiener`` the survey's error is removed
+    by its Wiener estimate, and with ``contact_length_m`` > 0 the tyre's raised-cosine patch
+    is applied (:mod:`fe_update.identify.survey`).
 
     A cubic spline rather than linear interpolation: a survey every 0.1 m resolves wavelengths
     down to ~0.5 m only a few points per wavelength, and the chords of linear interpolation
     distort the profile's slope (the wheels' vertical velocity), a model error that biased the
     identified stiffnesses by several percent on the example workbook. ``interpolation`` =
     ``linear`` gives the chords (a survey of a road known to be piecewise linear)."""
-    from fe_update.vbi.profile import build_road, smooth_road, survey_tracks
+    from fe_update.identify.survey import road_estimate
+    from fe_update.vbi.profile import build_road, smooth_road
 
     if wb.profile is None:
-        return smooth_road(-ROAD_RUNOUT_M, length_m + ROAD_RUNOUT_M)
+        return smooth_road(-ROAD_RUNOUT_M, length_m + ROAD_RUNOUT_M), None
     x = np.arange(-ROAD_RUNOUT_M, length_m + ROAD_RUNOUT_M + ROAD_DX_M / 2, ROAD_DX_M)
     n_points = np.unique(np.asarray(wb.profile.chainage_m, float)).size
     if n_points < 4:
         raise InputError(f"{wb.path}: sheet 'profile' has {n_points} distinct chainages; "
                          f"expected at least 4 survey points")
-    left, right = survey_tracks(wb.profile, x, interpolation)
-    return build_road(x, None, left[None], right[None], 1, contact_length_m)
+    est = road_estimate(wb.profile, x, interpolation, contact_length_m, wiener)
+    return build_road(x, None, est.left_m[None], est.right_m[None], 1), est.sentence()
 
 
 #: the report's sentence when ``--bridge-damping measured`` finds no law
@@ -177,15 +181,17 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
     rec = run_.record
     sensors_xy = np.array([xy[s] for s in rec.sensor_ids], float)
     record = PassageRecord(rec.time_s, rec.data, sensors_xy, rec.sensor_ids, run_.run_id)
-    passage = Passage(run_.speed_kmh, run_.lane_y_m, run_.direction, run_.entry_time_s,
-                      surveyed_road(wb, _length_m(bridge), profile_interpolation,
-                                    options.contact_length_m if options.method == "smc" else 0.0))
+    smc = options.method == "smc"
+    road, road_sentence = surveyed_road(wb, _length_m(bridge), profile_interpolation,
+                                        options.contact_length_m if smc else 0.0,
+                                        smc and options.survey_filter == "wiener")
+    passage = Passage(run_.speed_kmh, run_.lane_y_m, run_.direction, run_.entry_time_s, road)
     res = identify_passage(bridge, nominal, record, passage, options,
                            np.random.default_rng(seed), seed=seed)
+    added = (road_sentence,) if smc and road_sentence else ()
     if measured:
-        res = replace(res, choices=res.choices + (
-            law.sentence(bridge.frequencies_hz) if law is not None else NO_LAW,))
-    return res
+        added += (law.sentence(bridge.frequencies_hz) if law is not None else NO_LAW,)
+    return replace(res, choices=res.choices + added) if added else res
 
 
 def _chain_bridge(model, fs_hz: float, measurement, options: IdentifyOptions,

@@ -60,19 +60,18 @@ def test_example_workbook_truck_identified(identified):
     assert np.all(np.abs(rel) < np.array(list(MASS_STIFF.values())))
 
 
-#: R1 misses issue 11's limits (front damper +19.4 % at z 5.5, rear sprung mass z -3.1);
-#: R3 only just (front damper z 3.4): its test guards that state with 3.5 std
+#: R1 misses issue 11's limits (front damper +18.8 % at z 4.8); R3 only just (front damper
+#: z 3.04): its test guards that state with 3.5 std
 Z_LIMIT = {"R1": 3.0, "R3": 3.5}
 
 
 @pytest.mark.slow
 def test_example_workbook_dampers_and_intervals(identified, request):
     """Dampers within 20 % and every reported parameter above within 3 posterior std (issue
-    11); R1 is an expected failure (strict), R3 is held to 3.5 std (measured 3.4)."""
+    11); R1 is an expected failure (strict), R3 is held to 3.5 std (measured 3.04)."""
     if identified[0] == "R1":
         request.applymarker(pytest.mark.xfail(strict=True, reason="issue 11 not met on the "
-                                              "example: measured R1 front damper +19.4 % (z 5.5), "
-                                              "rear sprung mass z -3.1"))
+                                              "example: measured R1 front damper +18.8 % (z 4.8)"))
     rel, _ = _errors(identified, DAMPERS)
     assert np.all(np.abs(rel) < 0.20)
     _, z = _errors(identified, {**MASS_STIFF, **DAMPERS})

@@ -1,0 +1,175 @@
+"""The road under the wheels from a surveyed profile: the survey's error removed by a
+Wiener estimate, then the tyre's envelopment (issue 11; the acceptance study in the README).
+
+Why not the survey as it is. A survey every ``step`` with an independent error of std sigma
+adds white noise of one-sided PSD ``N = 2 sigma^2 step`` to the road. On the acceptance
+records (0.3 mm every 0.1 m) that is as large as class-A roughness at a 1 m wavelength, i.e.
+in the band of the truck's wheel hop. A model that is linear in the road and is driven by the
+noisy survey fits the record best with a LOWER gain (the attenuation bias of a regressor
+with errors, Carroll et al. 2006, ch. 3). Driving it instead by the road's conditional mean
+given the survey, ``E[r | survey]``, removes that bias (regression calibration, ibid. ch. 4).
+For a Gaussian road of PSD S_r, that mean is the Wiener filter
+``H(n) = S_r(n) / (S_r(n) + N)`` (Wiener 1949) applied to the survey.
+
+Both spectra come from the survey itself: its one-sided PSD (Welch, detrended) over
+``n >= 0.05`` cycles/m up to its Nyquist is fitted in log by ``S(n) = a n^-2 + N``: ISO 8608's
+waviness w = 2 (``Gd(n0) = a / n0^2``, n0 = 0.1 cycles/m, which names the class) plus the
+survey's white error (``sigma = sqrt(N / (2 step))``). A survey without noise gets ``N ~ 0``
+and ``H ~ 1``: it is left as it is.
+
+The tyre. A tyre envelops the wavelengths shorter than its contact patch. Its effective road
+is a smooth, bell-shaped average of the road under the patch, not a box (the tandem
+elliptical cam of Schmeitz, Besselink & Jansen 2007), taken here as a raised cosine
+(Hann window) over the contact length L: gain ``P(n) = sinc(n L) / (1 - (n L)^2)``. A box of
+the same length (the moving average used before) attenuates 2.5 x as much: at 0.25 m,
+P(1.35 cycles/m) = 0.93 against 0.82 for the box (the wheel hop at 40 km/h), whose dynamic
+tyre force is then 11 % smaller. Both filters are linear and act together, ``H(n) P(n)``, on the interpolated survey
+(H fitted to the survey points).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import optimize, signal
+
+from fe_update.vbi.profile import ISO8608_CLASSES, ISO8608_N0, iso8608_gd_n0
+
+#: fewest survey points for the spectral fit (fewer: the survey is used unfiltered)
+MIN_POINTS = 128
+#: lowest spatial frequency of the fit (cycles/m): longer waves are camber and settlement
+FIT_FROM_CYCLES_M = 0.05
+
+
+@dataclass(frozen=True)
+class SurveyFit:
+    """One track's fitted spectrum: ``roughness_m3`` = a (S_r = a n^-2, m^3 with n in
+    cycles/m), ``noise_m3`` = N (one-sided white PSD of the survey error), ``step_m``."""
+
+    roughness_m3: float
+    noise_m3: float
+    step_m: float
+
+    @property
+    def gd_n0_m3(self) -> float:
+        """ISO 8608 Gd(n0 = 0.1 cycles/m) (m^3)."""
+        return self.roughness_m3 / ISO8608_N0**2
+
+    @property
+    def iso_class(self) -> str:
+        """The ISO 8608 class whose geometric-mean Gd(n0) is nearest in log."""
+        k = np.log(self.gd_n0_m3 / iso8608_gd_n0("A")) / np.log(4.0)
+        return ISO8608_CLASSES[int(np.clip(np.round(k), 0, len(ISO8608_CLASSES) - 1))]
+
+    @property
+    def error_std_m(self) -> float:
+        """The survey's error std (m): N = 2 sigma^2 step."""
+        return float(np.sqrt(self.noise_m3 / (2.0 * self.step_m)))
+
+    def wiener_gain(self, n: np.ndarray) -> np.ndarray:
+        """H(n) = S_r / (S_r + N) at spatial frequencies n (cycles/m); 1 at n = 0."""
+        n = np.asarray(n, float)
+        with np.errstate(divide="ignore"):
+            s_r = self.roughness_m3 / np.where(n > 0, n, 1.0) ** 2
+        return np.where(n > 0, s_r / (s_r + self.noise_m3), 1.0)
+
+
+def hann_patch_gain(n: np.ndarray, contact_length_m: float) -> np.ndarray:
+    """Gain (n,) of a raised-cosine tyre patch of length L at n cycles/m (the Fourier
+    transform of ``(1 + cos(2 pi s / L)) / L`` on |s| <= L/2): sinc(nL) / (1 - (nL)^2),
+    1/2 at nL = 1. L = 0 is point contact (gain 1)."""
+    u = np.abs(np.asarray(n, float)) * contact_length_m
+    near = np.isclose(u, 1.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = np.sinc(u) / (1.0 - u**2)
+    return np.where(near, 0.5, g)
+
+
+def fit_survey_spectrum(z_m: np.ndarray, step_m: float) -> SurveyFit:
+    """Fit S(n) = a n^-2 + N to the one-sided PSD of a uniformly sampled track z_m (n_z,)
+    m (module docstring); least squares in log over FIT_FROM_CYCLES_M..Nyquist."""
+    f, p = signal.welch(signal.detrend(np.asarray(z_m, float)), fs=1.0 / step_m,
+                        nperseg=min(256, z_m.size))
+    keep = (f >= FIT_FROM_CYCLES_M) & (p > 0)
+    f, p = f[keep], p[keep]
+
+    def log_misfit(q):
+        return np.log(np.exp(q[0]) / f**2 + np.exp(q[1])) - np.log(p)
+
+    start = [np.log(np.median(p * f**2)), np.log(np.min(p))]
+    q = optimize.least_squares(log_misfit, start).x
+    return SurveyFit(float(np.exp(q[0])), float(np.exp(q[1])), float(step_m))
+
+
+def filtered_track(z_m: np.ndarray, step_m: float, fit: SurveyFit | None,
+                   contact_length_m: float) -> np.ndarray:
+    """The track z_m (n_z,) m through H(n) P(n) (no H when fit is None), by FFT of its even
+    extension (no wrap-around jump at the ends)."""
+    z = np.asarray(z_m, float)
+    ext = np.concatenate([z, z[::-1]])
+    n = np.fft.rfftfreq(ext.size, step_m)
+    gain = hann_patch_gain(n, contact_length_m)
+    if fit is not None:
+        gain = gain * fit.wiener_gain(n)
+    return np.fft.irfft(np.fft.rfft(ext) * gain, ext.size)[: z.size]
+
+
+@dataclass(frozen=True)
+class RoadEstimate:
+    """The two wheel tracks the wheels see, left_m and right_m (n_x,) m on the grid x_m, and
+    how they were made: ``fits`` (SurveyFit per surveyed track, empty when no Wiener filter),
+    ``contact_length_m`` and ``reason`` (why no Wiener filter, or "")."""
+
+    x_m: np.ndarray
+    left_m: np.ndarray
+    right_m: np.ndarray
+    fits: tuple[SurveyFit, ...]
+    contact_length_m: float
+    reason: str = ""
+
+    def sentence(self) -> str:
+        patch = (f"under a raised-cosine tyre patch of {self.contact_length_m:g} m"
+                 if self.contact_length_m > 0 else "under point contact")
+        if not self.fits:
+            return f"Road: the survey as surveyed{self.reason}, {patch}."
+        gd = " / ".join(f"{f.gd_n0_m3 * 1e6:.3g}e-6" for f in self.fits)
+        err = " / ".join(f"{f.error_std_m * 1e3:.2f}" for f in self.fits)
+        return (f"Road: the survey's Wiener estimate E[road | survey] (fitted to the survey: "
+                f"roughness Gd(0.1) = {gd} m^3, ISO 8608 class {self.fits[0].iso_class}; "
+                f"survey error {err} mm every {self.fits[0].step_m:g} m), {patch}.")
+
+
+def _survey_step(chainage_m: np.ndarray) -> tuple[float, str]:
+    """The survey's step (m) and "" when it is evenly spaced with enough points for the
+    spectral fit; else 0 and why not."""
+    steps = np.diff(chainage_m)
+    if chainage_m.size < MIN_POINTS:
+        return 0.0, f" (fewer than {MIN_POINTS} points for a spectral fit)"
+    step = float(np.median(steps))
+    if np.ptp(steps) > 1e-3 * step:
+        return 0.0, " (its chainages are not evenly spaced)"
+    return step, ""
+
+
+def road_estimate(profile, x_m: np.ndarray, interpolation: str, contact_length_m: float,
+                  wiener: bool = True) -> RoadEstimate:
+    """The wheel tracks on the uniform grid x_m (n_x,) m from a workbook Profile (chainage_m,
+    elevation_mm, optional left_mm / right_mm): each surveyed track interpolated
+    (:func:`fe_update.vbi.profile.survey_tracks`) and filtered by H(n) P(n), H fitted to
+    that track's survey points (module docstring; no H without ``wiener`` or when the
+    survey is uneven or short)."""
+    from fe_update.vbi.profile import survey_tracks
+
+    x = np.asarray(x_m, float)
+    dx = float(x[1] - x[0])
+    left, right = survey_tracks(profile, x, interpolation)
+    ch = np.asarray(profile.chainage_m, float)
+    step, reason = _survey_step(ch) if wiener else (0.0, " (no Wiener filter asked for)")
+    own = [k for k in ("left_mm", "right_mm") if getattr(profile, k) is not None]
+    names = own if len(own) == 2 else ["elevation_mm", "elevation_mm"]
+    fits = tuple(fit_survey_spectrum(1e-3 * np.asarray(getattr(profile, k), float), step)
+                 for k in names) if not reason else (None, None)
+    out = [filtered_track(t, dx, f, contact_length_m) for t, f in zip((left, right), fits)]
+    kept = () if reason else (fits if names[0] != names[1] else fits[:1])
+    return RoadEstimate(x, out[0], out[1], kept, contact_length_m, reason)
