@@ -55,7 +55,8 @@ def register(subparsers) -> None:
     p.add_argument("--survey-filter", choices=("wiener", "none"), default="wiener",
                    help="road under the wheels of the smc method: wiener (the survey's Wiener "
                         "estimate, which removes its error's bias, default) or none (the "
-                        "survey as it is)")
+                        "survey as surveyed); both under the tyre patch. The bootstrap "
+                        "filter takes the survey as surveyed, under point contact")
     p.add_argument("--noise-ratio", type=float, default=0.05,
                    help="noise std as a fraction of the record RMS (default 0.05)")
     p.add_argument("--prior-width", type=float, default=0.5,

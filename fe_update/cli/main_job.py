@@ -57,7 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--survey-filter", choices=("wiener", "none"), default="wiener",
                    help="road under the wheels of the smc method: wiener (the survey's Wiener "
                         "estimate, which removes its error's bias, default) or none (the "
-                        "survey as it is)")
+                        "survey as surveyed); both under the tyre patch. The bootstrap "
+                        "filter takes the survey as surveyed, under point contact")
     g.add_argument("--vehicle-model", type=int, default=1, choices=(1, 2, 3),
                    help="vehicle model identified (default 1: two lumped masses)")
     add_budget_arguments(parser)

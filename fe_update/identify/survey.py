@@ -3,8 +3,9 @@ Wiener estimate, then the tyre's envelopment (issue 11; the acceptance study in 
 
 Why not the survey as it is. A survey every ``step`` with an independent error of std sigma
 adds white noise of one-sided PSD ``N = 2 sigma^2 step`` to the road. On the acceptance
-records (0.3 mm every 0.1 m) that is as large as class-A roughness at a 1 m wavelength, i.e.
-in the band of the truck's wheel hop. A model that is linear in the road and is driven by the
+records (0.3 mm every 0.1 m, N = 1.8e-8 m^3) that is 11 % of class-A roughness's PSD at a
+1 m wavelength (a third of its amplitude), in the band of the truck's wheel hop, and equals
+it at 0.33 m. A model that is linear in the road and is driven by the
 noisy survey fits the record best with a LOWER gain (the attenuation bias of a regressor
 with errors, Carroll et al. 2006, ch. 3). Driving it instead by the road's conditional mean
 given the survey, ``E[r | survey]``, removes that bias (regression calibration, ibid. ch. 4).
@@ -23,8 +24,8 @@ elliptical cam of Schmeitz, Besselink & Jansen 2007), taken here as a raised cos
 (Hann window) over the contact length L: gain ``P(n) = sinc(n L) / (1 - (n L)^2)``. A box of
 the same length (the moving average used before) attenuates 2.5 x as much: at 0.25 m,
 P(1.35 cycles/m) = 0.93 against 0.82 for the box (the wheel hop at 40 km/h), whose dynamic
-tyre force is then 11 % smaller. Both filters are linear and act together, ``H(n) P(n)``, on the interpolated survey
-(H fitted to the survey points).
+tyre force is then 11 % smaller. H acts on the survey at its own points (where its noise level is the fitted N), P on the
+road interpolated from them.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize, signal
+from scipy.special import digamma
 
 from fe_update.vbi.profile import ISO8608_CLASSES, ISO8608_N0, iso8608_gd_n0
 
@@ -40,6 +42,10 @@ from fe_update.vbi.profile import ISO8608_CLASSES, ISO8608_N0, iso8608_gd_n0
 MIN_POINTS = 128
 #: lowest spatial frequency of the fit (cycles/m): longer waves are camber and settlement
 FIT_FROM_CYCLES_M = 0.05
+#: a road's roughness exceeds a survey's noise at this spatial frequency (2 m waves)
+PLAUSIBLE_CYCLES_M = 0.5
+#: relative spread of the survey's steps still taken as evenly spaced (rounded chainages)
+EVEN_STEPS = 0.01
 
 
 @dataclass(frozen=True)
@@ -86,20 +92,32 @@ def hann_patch_gain(n: np.ndarray, contact_length_m: float) -> np.ndarray:
     return np.where(near, 0.5, g)
 
 
-def fit_survey_spectrum(z_m: np.ndarray, step_m: float) -> SurveyFit:
+def fit_survey_spectrum(z_m: np.ndarray, step_m: float) -> SurveyFit | None:
     """Fit S(n) = a n^-2 + N to the one-sided PSD of a uniformly sampled track z_m (n_z,)
-    m (module docstring); least squares in log over FIT_FROM_CYCLES_M..Nyquist."""
-    f, p = signal.welch(signal.detrend(np.asarray(z_m, float)), fs=1.0 / step_m,
-                        nperseg=min(256, z_m.size))
+    m (module docstring); least squares in log over FIT_FROM_CYCLES_M..Nyquist. None when
+    the spectrum is not a road's: too few positive bins (a flat survey), or roughness below
+    the survey's noise already at 2 m wavelengths (the fit would then filter the road away).
+
+    The log of a Welch estimate averaging K segments is biased by psi(K) - log K (a chi^2
+    of 2K degrees of freedom; Hann-windowed, half-overlapping segments have slightly fewer,
+    so this is the correction's leading part): the model's log is shifted by it."""
+    z = np.asarray(z_m, float)
+    nperseg = int(min(256, max(z.size // 4, 16)))
+    f, p = signal.welch(signal.detrend(z), fs=1.0 / step_m, nperseg=nperseg)
     keep = (f >= FIT_FROM_CYCLES_M) & (p > 0)
+    if np.count_nonzero(keep) < 4:
+        return None
     f, p = f[keep], p[keep]
+    segments = 1 + (z.size - nperseg) // (nperseg // 2)
+    shift = digamma(segments) - np.log(segments)
 
     def log_misfit(q):
-        return np.log(np.exp(q[0]) / f**2 + np.exp(q[1])) - np.log(p)
+        return np.log(np.exp(q[0]) / f**2 + np.exp(q[1])) + shift - np.log(p)
 
     start = [np.log(np.median(p * f**2)), np.log(np.min(p))]
     q = optimize.least_squares(log_misfit, start).x
-    return SurveyFit(float(np.exp(q[0])), float(np.exp(q[1])), float(step_m))
+    fit = SurveyFit(float(np.exp(q[0])), float(np.exp(q[1])), float(step_m))
+    return fit if fit.roughness_m3 / PLAUSIBLE_CYCLES_M**2 > fit.noise_m3 else None
 
 
 def filtered_track(z_m: np.ndarray, step_m: float, fit: SurveyFit | None,
@@ -107,6 +125,8 @@ def filtered_track(z_m: np.ndarray, step_m: float, fit: SurveyFit | None,
     """The track z_m (n_z,) m through H(n) P(n) (no H when fit is None), by FFT of its even
     extension (no wrap-around jump at the ends)."""
     z = np.asarray(z_m, float)
+    if fit is None and contact_length_m <= 0:
+        return z
     ext = np.concatenate([z, z[::-1]])
     n = np.fft.rfftfreq(ext.size, step_m)
     gain = hann_patch_gain(n, contact_length_m)
@@ -133,7 +153,7 @@ class RoadEstimate:
                  if self.contact_length_m > 0 else "under point contact")
         if not self.fits:
             return f"Road: the survey as surveyed{self.reason}, {patch}."
-        gd = " / ".join(f"{f.gd_n0_m3 * 1e6:.3g}e-6" for f in self.fits)
+        gd = " / ".join(f"{f.gd_n0_m3:.3g}" for f in self.fits)
         err = " / ".join(f"{f.error_std_m * 1e3:.2f}" for f in self.fits)
         return (f"Road: the survey's Wiener estimate E[road | survey] (fitted to the survey: "
                 f"roughness Gd(0.1) = {gd} m^3, ISO 8608 class {self.fits[0].iso_class}; "
@@ -141,35 +161,55 @@ class RoadEstimate:
 
 
 def _survey_step(chainage_m: np.ndarray) -> tuple[float, str]:
-    """The survey's step (m) and "" when it is evenly spaced with enough points for the
-    spectral fit; else 0 and why not."""
+    """The survey's step (m) and "" when it is evenly spaced (within EVEN_STEPS) with enough
+    points for the spectral fit; else 0 and why not."""
     steps = np.diff(chainage_m)
     if chainage_m.size < MIN_POINTS:
         return 0.0, f" (fewer than {MIN_POINTS} points for a spectral fit)"
     step = float(np.median(steps))
-    if np.ptp(steps) > 1e-3 * step:
+    if np.ptp(steps) > EVEN_STEPS * step:
         return 0.0, " (its chainages are not evenly spaced)"
     return step, ""
+
+
+#: the profile's tracks: where each wheel track's survey is, with the centreline's as fallback
+_TRACKS = ("left_mm", "right_mm")
+
+
+def wiener_profile(profile, wiener: bool = True):
+    """(profile, fits, reason): the workbook Profile with each surveyed track (and the
+    centreline) replaced by its Wiener estimate at the survey points, each fitted to its own
+    survey (module docstring); the profile unchanged, no fits and why, when it cannot be."""
+    from dataclasses import replace
+
+    if not wiener:
+        return profile, (), " (no Wiener filter asked for)"
+    step, reason = _survey_step(np.asarray(profile.chainage_m, float))
+    if reason:
+        return profile, (), reason
+    sources = {k: getattr(profile, k) for k in ("elevation_mm",) + _TRACKS
+               if getattr(profile, k) is not None}
+    fits = {k: fit_survey_spectrum(1e-3 * np.asarray(v, float), step) for k, v in sources.items()}
+    if any(f is None for f in fits.values()):
+        return profile, (), " (its spectrum is not a road's: flat, or noise above roughness)"
+    new = {k: 1e3 * filtered_track(1e-3 * np.asarray(v, float), step, fits[k], 0.0)
+           for k, v in sources.items()}
+    shown = [fits[k] for k in _TRACKS if k in fits] or [fits["elevation_mm"]]
+    return replace(profile, **new), tuple(shown), ""
 
 
 def road_estimate(profile, x_m: np.ndarray, interpolation: str, contact_length_m: float,
                   wiener: bool = True) -> RoadEstimate:
     """The wheel tracks on the uniform grid x_m (n_x,) m from a workbook Profile (chainage_m,
-    elevation_mm, optional left_mm / right_mm): each surveyed track interpolated
-    (:func:`fe_update.vbi.profile.survey_tracks`) and filtered by H(n) P(n), H fitted to
-    that track's survey points (module docstring; no H without ``wiener`` or when the
-    survey is uneven or short)."""
+    elevation_mm, optional left_mm / right_mm): the survey's Wiener estimate at its own points
+    (:func:`wiener_profile`; filtering there, not on the finer grid, keeps the noise level N
+    the fit found), interpolated (:func:`fe_update.vbi.profile.survey_tracks`), then the tyre
+    patch P(n) on the grid."""
     from fe_update.vbi.profile import survey_tracks
 
     x = np.asarray(x_m, float)
+    estimate, fits, reason = wiener_profile(profile, wiener)
+    left, right = survey_tracks(estimate, x, interpolation)
     dx = float(x[1] - x[0])
-    left, right = survey_tracks(profile, x, interpolation)
-    ch = np.asarray(profile.chainage_m, float)
-    step, reason = _survey_step(ch) if wiener else (0.0, " (no Wiener filter asked for)")
-    own = [k for k in ("left_mm", "right_mm") if getattr(profile, k) is not None]
-    names = own if len(own) == 2 else ["elevation_mm", "elevation_mm"]
-    fits = tuple(fit_survey_spectrum(1e-3 * np.asarray(getattr(profile, k), float), step)
-                 for k in names) if not reason else (None, None)
-    out = [filtered_track(t, dx, f, contact_length_m) for t, f in zip((left, right), fits)]
-    kept = () if reason else (fits if names[0] != names[1] else fits[:1])
-    return RoadEstimate(x, out[0], out[1], kept, contact_length_m, reason)
+    tracks = [filtered_track(t, dx, None, contact_length_m) for t in (left, right)]
+    return RoadEstimate(x, tracks[0], tracks[1], fits, contact_length_m, reason)

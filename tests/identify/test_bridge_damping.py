@@ -160,7 +160,7 @@ def test_the_option_decides_which_damping_the_runs_get(monkeypatch):
     no_damping = np.full(wb.modes.damping_ratios.size, np.nan)
     blank = replace(wb, modes=replace(wb.modes, damping_ratios=no_damping))
     results, _ = identify_all_runs(blank, beam, IdentifyOptions(bridge_damping="measured"))
-    assert all(r.choices[-1] == NO_LAW for r in results)
+    assert all(len(r.choices) == 2 and r.choices[1] == NO_LAW for r in results)
 
 
 def test_measured_damping_is_refused_for_the_bootstrap_filter():

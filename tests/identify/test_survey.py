@@ -10,7 +10,6 @@ from scipy import integrate
 
 from fe_update.identify.survey import (
     MIN_POINTS,
-    SurveyFit,
     filtered_track,
     fit_survey_spectrum,
     hann_patch_gain,
@@ -121,8 +120,101 @@ def test_the_acceptance_surveys_are_fitted_with_their_stated_error():
     assert "Wiener estimate" in est.sentence() and "class A" in est.sentence()
 
 
-def test_survey_fit_gain_is_the_closed_form():
-    """H(n) = S_r / (S_r + N) with S_r = a n^-2 (the definition), 1 at n = 0."""
-    fit = SurveyFit(roughness_m3=2e-7, noise_m3=2e-8, step_m=0.1)
-    n = np.array([0.0, 1.0, 2.0])
-    assert np.allclose(fit.wiener_gain(n), [1.0, 2e-7 / 2.2e-7, 5e-8 / 7e-8])
+def test_a_survey_denser_than_the_grid_is_filtered_at_its_own_points():
+    """A survey every 0.01 m (finer than the identifier's 0.05 m grid) with a 0.5 mm error,
+    through road_estimate: the true road regressed on the estimate on the grid has slope 1
+    (regression calibration, as above) up to 4 cycles/m; the raw survey's is below 0.8."""
+    rng = np.random.default_rng(11)
+    fine = np.arange(0.0, 120.0, 0.01)
+    roads = iso8608_profiles(fine, "B", rng, 16, band=(0.01, 10.0))
+    grid = np.arange(0.0, 120.0, 0.05)
+    on_grid = roads[:, ::5][:, :grid.size]
+    n = np.fft.rfftfreq(grid.size, 0.05)
+    est, raw = [], []
+    for road in roads:
+        z = road + SIGMA * rng.standard_normal(road.size)
+        prof = Profile(chainage_m=fine, elevation_mm=1e3 * z, left_mm=None, right_mm=None)
+        est.append(road_estimate(prof, grid, "linear", 0.0).left_m)
+        raw.append(road_estimate(prof, grid, "linear", 0.0, wiener=False).left_m)
+    R = np.fft.rfft(on_grid, axis=1)
+    for lo, hi in ((1.0, 2.0), (2.0, 4.0)):
+        sel = (n >= lo) & (n <= hi)
+
+        def slope(e, sel=sel):
+            X = np.fft.rfft(np.array(e), axis=1)[:, sel]
+            return np.sum((R[:, sel] * X.conj()).real) / np.sum(np.abs(X) ** 2)
+
+        assert slope(est) == pytest.approx(1.0, abs=0.05)
+    assert slope(raw) < 0.8
+
+
+def test_each_track_is_fitted_to_its_own_survey():
+    """A profile with a left track (0.5 mm error) and a centreline (0.2 mm) but no right
+    track: the left track's fit finds its own error (reference: the generator's 0.5 mm),
+    and the right wheel path, which is the centreline, is filtered with the centreline's."""
+    rng = np.random.default_rng(5)
+    ch = np.arange(0.0, 150.0, STEP)
+    road = iso8608_profiles(ch, "A", rng, 1, band=(0.01, 5.0))[0]
+    left = road + SIGMA * rng.standard_normal(ch.size)
+    centre = road + 0.2e-3 * rng.standard_normal(ch.size)
+    prof = Profile(chainage_m=ch, elevation_mm=1e3 * centre, left_mm=1e3 * left, right_mm=None)
+    est = road_estimate(prof, ch, "linear", 0.0)
+    assert len(est.fits) == 1
+    assert est.fits[0].error_std_m == pytest.approx(SIGMA, rel=0.25)
+    for track, survey_, by in ((est.left_m, left, 0.8), (est.right_m, centre, 0.95)):
+        assert np.std(track - road) < by * np.std(survey_ - road)  # the error is reduced
+
+
+def test_a_flat_survey_is_left_flat_with_a_reason():
+    """An all-zero survey has no spectrum to fit: no Wiener filter, no exception, the road
+    stays flat and the report says why."""
+    ch = np.arange(0.0, 50.0, STEP)
+    prof = Profile(chainage_m=ch, elevation_mm=np.zeros(ch.size), left_mm=None, right_mm=None)
+    est = road_estimate(prof, np.arange(0.0, 50.0, 0.05), "cubic", 0.25)
+    assert est.fits == () and "not a road's" in est.sentence()
+    assert not np.any(est.left_m) and not np.any(est.right_m)
+
+
+def test_the_option_reaches_the_road_and_the_report(monkeypatch):
+    """identify_workbook_run: smc states the road in the report and drives the truck on the
+    Wiener estimate; --survey-filter none on the survey as surveyed; the bootstrap filter
+    gets the survey as surveyed under point contact (its road unchanged by this module) and
+    no sentence. identify_passage is stubbed: this checks the wiring only."""
+    from dataclasses import dataclass
+
+    import fe_update.identify.workbook_runs as wr
+    from fe_update.identify.options import IdentifyOptions
+    from fe_update.vbi.bridge import beam_bridge
+    from fe_update.vbi.profile import survey_tracks
+
+    @dataclass(frozen=True)
+    class Stub:
+        choices: tuple = ()
+
+    roads = []
+
+    def fake(bridge, nominal, record, passage, *args, **kwargs):
+        roads.append(passage.road)
+        return Stub()
+
+    monkeypatch.setattr(wr, "identify_passage", fake)
+    wb = read_workbook(DATA / "model1_seed1.xlsx")
+    beam = beam_bridge(33.0, 2.0e10, 1.2e4, n_modes=6, damping_ratio=0.02)
+    smc = wr.identify_workbook_run(wb, beam, "R1", IdentifyOptions())
+    none = wr.identify_workbook_run(wb, beam, "R1", IdentifyOptions(survey_filter="none"))
+    boot = wr.identify_workbook_run(wb, beam, "R1", IdentifyOptions(method="bootstrap"))
+    assert smc.choices[0].startswith("Road: the survey's Wiener estimate")
+    assert none.choices[0].startswith("Road: the survey as surveyed (no Wiener filter")
+    assert boot.choices == ()
+    raw_left, _ = survey_tracks(wb.profile, roads[2].x_m, "cubic")
+    assert np.array_equal(roads[2].elevation_m[0, 0], raw_left)
+    assert not np.allclose(roads[0].elevation_m, roads[1].elevation_m)
+
+
+def test_a_bad_survey_filter_is_one_line_naming_its_flag():
+    """The option's value is checked where the options are made: one InputError line."""
+    from fe_update.errors import InputError
+    from fe_update.identify.workbook_runs import identify_options
+
+    with pytest.raises(InputError, match="--survey-filter = 'median'"):
+        identify_options(survey_filter="median")
