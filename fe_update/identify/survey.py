@@ -24,8 +24,8 @@ elliptical cam of Schmeitz, Besselink & Jansen 2007), taken here as a raised cos
 (Hann window) over the contact length L: gain ``P(n) = sinc(n L) / (1 - (n L)^2)``. A box of
 the same length (the moving average used before) attenuates 2.5 x as much: at 0.25 m,
 P(1.35 cycles/m) = 0.93 against 0.82 for the box (the wheel hop at 40 km/h), whose dynamic
-tyre force is then 11 % smaller. H acts on the survey at its own points (where its noise level is the fitted N), P on the
-road interpolated from them.
+tyre force is then 11 % smaller. H acts on the survey at its own points (where its noise
+level is the fitted N), P on the road interpolated from them.
 """
 
 from __future__ import annotations
