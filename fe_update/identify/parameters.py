@@ -12,9 +12,10 @@ dampers are log-uniform, factor ``1 + prior_width`` either way of the typical va
 - Model-1 (10 sampled): per axle: axle mass, unsprung mass, suspension stiffness, suspension
   damping, tyre stiffness. Reported: sprung mass (axle - unsprung), stiffness, damping
   (the thesis's six), then the nuisance ones.
-- Model-3 (12 sampled): the four corner suspension stiffnesses (reported), per axle one
-  damper value, one tyre stiffness and one unsprung mass for both corners, and the two axle
-  masses (which fix the body mass); the centre of gravity comes from the weighing
+- Model-3 (14 sampled): the four corner suspension stiffnesses (reported) and the four
+  corner dampers (nuisance: a truck's left and right dampers need not be alike, and an
+  asymmetry held equal would be pushed into the stiffnesses), per axle one tyre stiffness
+  and one unsprung mass for both corners, and the two axle masses (which fix the body mass); the centre of gravity comes from the weighing
   (:func:`model3_cg_m`), pitch and roll inertias are the rigid-body estimates of
   :func:`~fe_update.identify.vehicle_params.nominal_vehicle` for the sampled body mass (not
   identified: stated in the report).
@@ -118,7 +119,7 @@ def _model3_keys(c: dict, w: Weighing) -> dict:
     for corner in MODEL3_CORNERS:
         a = corner.split("_")[0]
         out[f"{corner}_suspension_N_m"] = c[f"{corner}_suspension_N_m"]
-        out[f"{corner}_suspension_damping_Ns_m"] = c[f"{a}_suspension_damping_Ns_m"]
+        out[f"{corner}_suspension_damping_Ns_m"] = c[f"{corner}_suspension_damping_Ns_m"]
         out[f"{corner}_unsprung_mass_kg"] = c[f"{a}_unsprung_mass_kg"]
         out[f"{corner}_tyre_N_m"] = c[f"{a}_tyre_N_m"]
     return out
@@ -161,22 +162,26 @@ def parameter_space(vehicle_model: int, weighing: Weighing, prior_width: float =
             a = corner.split("_")[0]
             pri.append(_log_prior(f"{corner}_suspension_N_m", half * d[f"{a}_suspension_N_m"], f))
             reported.append((f"{corner}_suspension_N_m", IDENTIFIED))
+        for corner in MODEL3_CORNERS:
+            a = corner.split("_")[0]
+            pri.append(_log_prior(f"{corner}_suspension_damping_Ns_m",
+                                  half * d[f"{a}_suspension_damping_Ns_m"], f))
     for a in AXLES:
         pri.append(_axle_mass_prior(f"{a}_axle_mass_kg", weighing.axle_mass_kg(a),
                                     weighing_error))
         pri.append(_unsprung_prior(f"{a}_unsprung_mass_kg", d[f"{a}_unsprung_mass_kg"], m3))
         if not m3:
             pri.append(_log_prior(f"{a}_suspension_N_m", d[f"{a}_suspension_N_m"], f))
-        pri.append(_log_prior(f"{a}_suspension_damping_Ns_m",
-                              half * d[f"{a}_suspension_damping_Ns_m"], f))
+            pri.append(_log_prior(f"{a}_suspension_damping_Ns_m",
+                                  d[f"{a}_suspension_damping_Ns_m"], f))
         pri.append(_log_prior(f"{a}_tyre_N_m", half * d[f"{a}_tyre_N_m"], tyre_factor))
     if not m3:
         for a in AXLES:
             reported += [(f"{a}_sprung_mass_kg", IDENTIFIED), (f"{a}_suspension_N_m", IDENTIFIED),
                          (f"{a}_suspension_damping_Ns_m", IDENTIFIED)]
+    if m3:
+        reported += [(f"{c}_suspension_damping_Ns_m", NUISANCE) for c in MODEL3_CORNERS]
     for a in AXLES:
-        if m3:
-            reported.append((f"{a}_suspension_damping_Ns_m", NUISANCE))
         reported += [(f"{a}_unsprung_mass_kg", NUISANCE), (f"{a}_tyre_N_m", NUISANCE)]
     reported += [(f"{a}_axle_mass_kg", WEIGHED) for a in AXLES]
     return ParameterSpace(vehicle_model, PriorSet(parameters=tuple(pri)), weighing,

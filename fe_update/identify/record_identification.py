@@ -249,6 +249,6 @@ def _choices(prob: RecordProblem, options, eta: float) -> tuple[str, ...]:
     if prob.space.vehicle_model == 3:
         out.append("Model-3: the centre of gravity comes from the weighing; pitch and roll "
                    "inertias are rigid-body estimates for the sampled body mass (not "
-                   "identified); left and right dampers, tyres and unsprung masses of an "
-                   "axle are equal.")
+                   "identified); each corner has its own damper; left and right tyres and "
+                   "unsprung masses of an axle are equal.")
     return tuple(out)

@@ -147,8 +147,8 @@ def test_interval_coverage(identified):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 11 not met for Model-3: measured 11 of 16 corner "
-                   "stiffnesses within 10 % (max 21.9 %), every one within 3 std")
+@pytest.mark.xfail(strict=True, reason="issue 11 not met for Model-3: measured 13 of 16 corner "
+                   "stiffnesses within 10 % (max 12.3 %), every one within 3 std")
 def test_model3_suspension_stiffnesses_within_10pct(identified):
     """Model-3: the four corner suspension stiffnesses within 10 % in every run."""
     rows = [r for r in identified if r["case"] in MODEL3]
@@ -162,15 +162,19 @@ def test_measured_bridge_damping_guards_its_dampers(identified_measured):
     """With ``bridge_damping = 'measured'`` (a Rayleigh law fitted to each workbook's modes
     sheet, whose ratios carry a 20 % OMA scatter about the true bridge's damping), measured:
     the Model-1 dampers 39/40 within 20 % (max 20.5 %; with the model file's ratio 38/40,
-    max 25.1 %), the sprung masses 40/40 within 3 % (max 2.5 %), the Model-3 corners 15/16
-    within 10 % (max 10.5 %), and one (run, parameter) pair beyond 3 std (3.25). The
-    suspensions are not better: 35/40 within 10 % (max 16.0 %). Issue 11's damper limit is
-    the default's (strict xfail) test; this guards the measured state: the sprung masses
-    within 3 %, at most one damper beyond 20 % and none beyond 25 %, and the pairs beyond 3
-    std as the default guard."""
+    max 25.1 %), the sprung masses 40/40 within 3 % (max 2.5 %), the Model-3 corners 16/16
+    within 10 % (max 9.8 %; by default 13/16), and one (run, parameter) pair beyond 3 std
+    (3.25). The suspensions are not better: 35/40 within 10 % (max 16.0 %). Issue 11's
+    limits are the default's (strict xfail) tests; this guards the measured state: the sprung
+    masses within 3 %, at most one damper beyond 20 % and none beyond 25 %, at most one
+    corner beyond 10 % and none beyond 15 %, and the pairs beyond 3 std as the default
+    guard."""
     rows = _model1(identified_measured)
     assert not [r for r in rows if r["parameter"] in SPRUNG and abs(r["error"]) > 0.03]
     dampers = np.array([abs(r["error"]) for r in rows if r["parameter"] in DAMP])
     assert np.sum(dampers > 0.20) <= 1 and dampers.max() <= 0.25, np.sort(dampers)[-3:]
+    corners = np.array([abs(r["error"]) for r in identified_measured if r["case"] in MODEL3])
+    assert corners.size == 16
+    assert np.sum(corners > 0.10) <= 1 and corners.max() <= 0.15, np.sort(corners)[-3:]
     z = np.array([abs(r["z"]) for r in identified_measured])
     assert np.mean(z > 3.0) <= 0.03 and z.max() <= 4.0, sorted(z)[-5:]
