@@ -15,8 +15,9 @@ dampers are log-uniform, factor ``1 + prior_width`` either way of the typical va
 - Model-3 (14 sampled): the four corner suspension stiffnesses (reported) and the four
   corner dampers (nuisance: a truck's left and right dampers need not be alike, and an
   asymmetry held equal would be pushed into the stiffnesses), per axle one tyre stiffness
-  and one unsprung mass for both corners, and the two axle masses (which fix the body mass); the centre of gravity comes from the weighing
-  (:func:`model3_cg_m`), pitch and roll inertias are the rigid-body estimates of
+  and one unsprung mass for both corners, and the two axle masses (which fix the body
+  mass); the centre of gravity comes from the weighing (:func:`model3_cg_m`), pitch and
+  roll inertias are the rigid-body estimates of
   :func:`~fe_update.identify.vehicle_params.nominal_vehicle` for the sampled body mass (not
   identified: stated in the report).
 

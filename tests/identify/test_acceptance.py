@@ -150,7 +150,9 @@ def test_interval_coverage(identified):
 @pytest.mark.xfail(strict=True, reason="issue 11 not met for Model-3: measured 13 of 16 corner "
                    "stiffnesses within 10 % (max 12.3 %), every one within 3 std")
 def test_model3_suspension_stiffnesses_within_10pct(identified):
-    """Model-3: the four corner suspension stiffnesses within 10 % in every run."""
+    """Model-3: the four corner suspension stiffnesses within 10 % in every run. (With
+    another SMC seed for every run: 14 of 16, max 11.3 %; the learning rate is at its floor
+    0.02 in 3 of the 4 runs, and every corner is within 1.3 std.)"""
     rows = [r for r in identified if r["case"] in MODEL3]
     assert len(rows) == 4 * 4
     bad = [r for r in rows if abs(r["error"]) > 0.10]

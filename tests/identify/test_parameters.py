@@ -21,11 +21,12 @@ def test_weighing_of_the_nominal_truck_is_the_workbook_row(model):
 
 
 def test_model3_corners_have_their_own_dampers():
-    """Model-3's sampled corner dampers reach the VBI vehicle corner by corner (reference:
-    the sampled values), each with its own prior about half the axle's typical damper."""
+    """Model-3's sampled corner dampers reach the vehicle keys corner by corner (reference:
+    the sampled values), each with its own prior about half the axle's typical damper, each
+    reported once as a nuisance parameter; the batched VBI vehicle builds from them."""
     import numpy as np
 
-    from fe_update.identify.parameters import Weighing, parameter_space
+    from fe_update.identify.parameters import NUISANCE, Weighing, parameter_space
     from fe_update.identify.vehicle_params import TRUCK_DEFAULTS
     from fe_update.vbi.vehicles import MODEL3_CORNERS
 
@@ -42,3 +43,7 @@ def test_model3_corners_have_their_own_dampers():
     for name in names:
         assert keys[name] == pytest.approx(theta[0, space.names.index(name)])
     assert len({float(np.ravel(keys[n])[0]) for n in names}) == 4
+    roles = dict(space.reported)
+    assert [n for n, _ in space.reported].count(names[0]) == 1
+    assert all(roles[n] == NUISANCE for n in names)
+    assert space.vehicles(theta) is not None
