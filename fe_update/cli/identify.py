@@ -48,15 +48,7 @@ def register(subparsers) -> None:
                         "workbook's test_info highpass_hz, else none)")
     p.add_argument("--lowpass-hz", type=float, default=None,
                    help="analysis band, upper edge (default: test_info lowpass_hz, else none)")
-    p.add_argument("--bridge-damping", choices=("model", "measured"), default="model",
-                   help="bridge modal damping of the smc method: model (the model file's ratio, "
-                        "default) or measured (a Rayleigh law fitted to the measured modes' "
-                        "damping)")
-    p.add_argument("--survey-filter", choices=("wiener", "none"), default="wiener",
-                   help="road under the wheels of the smc method: wiener (the survey's Wiener "
-                        "estimate, which removes its error's bias, default) or none (the "
-                        "survey as surveyed); both under the tyre patch. The bootstrap "
-                        "filter takes the survey as surveyed, under point contact")
+    add_smc_model_arguments(p)
     p.add_argument("--noise-ratio", type=float, default=0.05,
                    help="noise std as a fraction of the record RMS (default 0.05)")
     p.add_argument("--prior-width", type=float, default=0.5,
@@ -69,6 +61,20 @@ def register(subparsers) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=run)
+
+
+def add_smc_model_arguments(p) -> None:
+    """--bridge-damping and --survey-filter, the smc method's bridge and road (shared by
+    ``fe-update identify`` and ``update_model.py``)."""
+    p.add_argument("--bridge-damping", choices=("model", "measured"), default="model",
+                   help="bridge modal damping of the smc method: model (the model file's ratio, "
+                        "default) or measured (a Rayleigh law fitted to the measured modes' "
+                        "damping)")
+    p.add_argument("--survey-filter", choices=("wiener", "none"), default="wiener",
+                   help="road under the wheels of the smc method: wiener (the survey's Wiener "
+                        "estimate, which removes its error's bias, default) or none (the "
+                        "survey as surveyed); both under the tyre patch. The bootstrap "
+                        "filter takes the survey as surveyed, under point contact")
 
 
 def _options(args):

@@ -34,6 +34,7 @@ EXIT_RUNS_FAILED = 3
 
 def build_parser() -> argparse.ArgumentParser:
     from fe_update.cli import OneLineParser, add_budget_arguments
+    from fe_update.cli.identify import add_smc_model_arguments
     from fe_update.cli.update import add_arguments
 
     parser = OneLineParser(
@@ -50,19 +51,20 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--method", choices=("smc", "bootstrap"), default="smc",
                    help="identification method (default smc; bootstrap: the thesis's "
                         "particle filter)")
-    g.add_argument("--bridge-damping", choices=("model", "measured"), default="model",
-                   help="bridge modal damping of the identification (smc): model (the model file's ratio, "
-                        "default) or measured (a Rayleigh law fitted to the measured modes' "
-                        "damping)")
-    g.add_argument("--survey-filter", choices=("wiener", "none"), default="wiener",
-                   help="road under the wheels of the smc method: wiener (the survey's Wiener "
-                        "estimate, which removes its error's bias, default) or none (the "
-                        "survey as surveyed); both under the tyre patch. The bootstrap "
-                        "filter takes the survey as surveyed, under point contact")
+    add_smc_model_arguments(g)
     g.add_argument("--vehicle-model", type=int, default=1, choices=(1, 2, 3),
                    help="vehicle model identified (default 1: two lumped masses)")
     add_budget_arguments(parser)
     return parser
+
+
+def _identify_options(args):
+    """The identification's options from the main job's flags (one line on a bad value)."""
+    from fe_update.identify.workbook_runs import identify_options
+
+    return identify_options(vehicle_model=args.vehicle_model, particles=args.particles,
+                            method=args.method, bridge_damping=args.bridge_damping,
+                            survey_filter=args.survey_filter)
 
 
 def check_runs(workbook, model, args) -> None:
@@ -70,14 +72,11 @@ def check_runs(workbook, model, args) -> None:
     the work budget (the identification comes after minutes of updating)."""
     from fe_update.budget import require
     from fe_update.cli.checks import check_runs_on_deck, identify_estimate
-    from fe_update.identify.workbook_runs import identify_options
 
     if args.skip_identify or not workbook.runs:
         return
     check_runs_on_deck(workbook, model, args.model)
-    options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles,
-                               method=args.method, bridge_damping=args.bridge_damping,
-                               survey_filter=args.survey_filter)
+    options = _identify_options(args)
     for run in workbook.runs:
         require(identify_estimate(workbook, run, options, model.geometry.total_length_m,
                                   None))
@@ -90,12 +89,10 @@ def identify_runs(workbook, model, args, measured=None) -> tuple[list, list]:
     from fe_update.cli import about
     from fe_update.cli.identify import identification_bridge
     from fe_update.cli.progress import TerminalProgress
-    from fe_update.identify.workbook_runs import identify_all_runs, identify_options
+    from fe_update.identify.workbook_runs import identify_all_runs
     from fe_update.parallel import scheduler_address
 
-    options = identify_options(vehicle_model=args.vehicle_model, particles=args.particles,
-                               method=args.method, bridge_damping=args.bridge_damping,
-                               survey_filter=args.survey_filter)
+    options = _identify_options(args)
     seed = 0 if args.seed is None else int(args.seed)
     progress = TerminalProgress(quiet=args.no_progress)
     with about(args.model):
