@@ -64,8 +64,8 @@ def register(subparsers) -> None:
 
 
 def add_smc_model_arguments(p) -> None:
-    """--bridge-damping and --survey-filter, the smc method's bridge and road (shared by
-    ``fe-update identify`` and ``update_model.py``)."""
+    """--bridge-damping, --survey-filter and --survey-error, the smc method's bridge and road
+    (shared by ``fe-update identify`` and ``update_model.py``)."""
     p.add_argument("--bridge-damping", choices=("model", "measured"), default="model",
                    help="bridge modal damping of the smc method: model (the model file's ratio, "
                         "default) or measured (a Rayleigh law fitted to the measured modes' "
@@ -75,12 +75,17 @@ def add_smc_model_arguments(p) -> None:
                         "estimate, which removes its error's bias, default) or none (the "
                         "survey as surveyed); both under the tyre patch. The bootstrap "
                         "filter takes the survey as surveyed, under point contact")
+    p.add_argument("--survey-error", choices=("propagate", "ignore"), default="propagate",
+                   help="the error the Wiener estimate leaves in the road: propagate (carried "
+                        "into the posterior's std and intervals, default) or ignore (the "
+                        "posterior is conditional on the road estimate); smc method")
 
 
 def _options(args):
     return identify_options(args.vehicle_model, args.particles, args.noise_ratio,
                             args.prior_width, args.substeps, args.method, args.highpass_hz,
-                            args.lowpass_hz, args.bridge_damping, args.survey_filter)
+                            args.lowpass_hz, args.bridge_damping, args.survey_filter,
+                            args.survey_error)
 
 
 def identification_bridge(model, modes: int | None, method: str):

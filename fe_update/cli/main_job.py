@@ -64,7 +64,7 @@ def _identify_options(args):
 
     return identify_options(vehicle_model=args.vehicle_model, particles=args.particles,
                             method=args.method, bridge_damping=args.bridge_damping,
-                            survey_filter=args.survey_filter)
+                            survey_filter=args.survey_filter, survey_error=args.survey_error)
 
 
 def check_runs(workbook, model, args) -> None:

@@ -17,7 +17,7 @@ predict, through the VBI and the measurement chain (:mod:`.measurement`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -116,26 +116,35 @@ class RecordForward:
     chain: MeasurementChain
     window: RecordWindow
     chunk: int = 500
+    #: a road per parameter set (:meth:`on_roads`); None: the stepper's road
+    road: object = None
 
     def __call__(self, theta: np.ndarray) -> np.ndarray:
         theta = np.atleast_2d(theta)
         return np.concatenate([self._batch(theta[i:i + self.chunk])
                                for i in range(0, theta.shape[0], self.chunk)])
 
+    def on_roads(self, road) -> RecordForward:
+        """The forward model of the same passage with one road per parameter set: theta
+        (road.n_batch, p) then maps member by member (road : a batched RoadProfile on the
+        passage's grid)."""
+        return replace(self, road=road, chunk=road.n_batch)
+
     def _batch(self, theta: np.ndarray) -> np.ndarray:
         w = self.window
         lo = max(w.first - self.chain.half_width, 0)  # the chain reads no earlier level
-        fast = station_accelerations(self.stepper, self.space.vehicles(theta), lo)
+        fast = station_accelerations(self.stepper, self.space.vehicles(theta), lo, self.road)
         n_ext = w.ext.stop - w.ext.start
         # the sign is applied to the samples: the chain is linear, the simulation is long
         sampled = RECORD_SIGN * self.chain.sample(fast, w.first - lo, n_ext)
         return self.chain.band_filter(sampled)[:, w.inner]
 
 
-def station_accelerations(stepper: VBIStepper, vehicles, first: int = 0) -> np.ndarray:
+def station_accelerations(stepper: VBIStepper, vehicles, first: int = 0,
+                          road=None) -> np.ndarray:
     """(n, n_levels - first, n_stations) m/s2 down + of a batch of different vehicles, from
-    level ``first`` on."""
-    st = stepper.with_vehicle(vehicles)
+    level ``first`` on (road : a RoadProfile of 1 or n members; None: the stepper's)."""
+    st = stepper.with_vehicle(vehicles, road)
     fast = getattr(st, "sensor_accelerations", None)
     if fast is not None:
         return fast(1, first=first)

@@ -32,7 +32,10 @@ class IdentifyOptions(BaseModel):
     truck tyre's contact length is 0.2-0.3 m: the wavelengths shorter than it do not reach
     the axle, while a survey every 0.1 m holds them); survey_filter : ``wiener`` (default:
     the road is the survey's Wiener estimate, which removes the survey error's attenuation
-    bias) or ``none`` (smc; :mod:`fe_update.identify.survey`); prewarp :
+    bias) or ``none`` (smc; :mod:`fe_update.identify.survey`); survey_error : ``propagate``
+    (default: the error the Wiener estimate leaves in the road is carried into the posterior,
+    :mod:`fe_update.identify.road_uncertainty`) or ``ignore`` (the posterior is conditional on
+    the road estimate; smc); prewarp :
     pre-warp the bridge modes for the Newmark step (smc; :func:`~fe_update.identify.forward.
     prewarped`); band_hz : width of the frequency bands with their own error covariance
     (smc);
@@ -78,6 +81,7 @@ class IdentifyOptions(BaseModel):
     approach_m: float = Field(default=30.0, ge=0.0, le=200.0)
     contact_length_m: float = Field(default=0.25, ge=0.0, le=1.0)
     survey_filter: Literal["wiener", "none"] = "wiener"
+    survey_error: Literal["propagate", "ignore"] = "propagate"
     prewarp: bool = True
     mesh_refinement: float = Field(default=1.5, ge=1.0, le=4.0)
     bridge_damping: Literal["model", "measured"] = "model"

@@ -31,13 +31,17 @@ class PassageRecord:
 class Passage:
     """How the truck crossed: speed_kmh; lane_y_m lateral position of its centreline (m);
     direction +1 (towards +x) or -1; entry_time_s record time at which the front axle
-    enters the deck; road : the road under the wheels (default: a smooth road)."""
+    enters the deck; road : the road under the wheels (default: a smooth road);
+    road_errors : (K, 2, n_x) m draws of the road's error about ``road`` on its grid, which
+    the default method carries into the posterior
+    (:mod:`fe_update.identify.road_uncertainty`; None: the result is conditional on road)."""
 
     speed_kmh: float
     lane_y_m: float
     direction: int
     entry_time_s: float
     road: RoadProfile | None = None
+    road_errors: np.ndarray | None = None
 
 
 def nominal_rate_hz(time_s: np.ndarray) -> float:

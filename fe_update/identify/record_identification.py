@@ -29,6 +29,7 @@ from fe_update.identify.measurement import measurement_chain
 from fe_update.identify.parameters import ParameterSpace, Weighing, parameter_space
 from fe_update.identify.passage import Passage, PassageRecord, check_sensors, nominal_rate_hz
 from fe_update.identify.result import IdentificationResult
+from fe_update.identify.road_uncertainty import road_spread, survey_error_sentence
 from fe_update.identify.tempering import SMCOptions, TemperedSMC
 from fe_update.identify.whole_record import RecordTarget, diagnostics, learning_rate
 from fe_update.vbi.profile import smooth_road
@@ -144,13 +145,23 @@ def identify_whole_record(bridge, nominal: dict, record: PassageRecord, passage:
         if eta < 0.95:
             out = sampler.resume(out, eta, rng)
     theta = priors.to_natural(out.cloud.z)
-    values = space.report_values(theta)
     pick = rng.choice(theta.shape[0], size=min(BAND_SAMPLES, theta.shape[0]), replace=False)
     ids = record.sensor_ids or tuple(f"S{j + 1}" for j in range(prob.target.observed.shape[1]))
     diag = diagnostics(prob.target, theta.mean(axis=0), theta[pick], ids, options.fit_misfit,
                        options.fail_misfit)
+    values = space.report_values(theta)
+    road = None
+    if passage.road_errors is not None:
+        spread = road_spread(prob.target, passage.road, passage.road_errors, out.cloud.z, eta,
+                             rng)
+        widened = space.report_values(priors.to_natural(spread.z))
+        road = {"std_given_road": values.std(axis=0), "road_passages": spread.passages,
+                "survey_error_note": survey_error_sentence(
+                    values.std(axis=0), widened.std(axis=0), space.reported,
+                    spread.shifts.shape[0])}
+        values = widened
     return _result(prob, record, options, out, values, theta.mean(axis=0), diag, ids, seed,
-                   time.perf_counter() - t_start, eta)
+                   time.perf_counter() - t_start, eta, road)
 
 
 def _prior_summary(space: ParameterSpace, rng) -> tuple[np.ndarray, ...]:
@@ -171,7 +182,8 @@ def _resimulated(prob: RecordProblem, theta_mean: np.ndarray):
     return sim.contact_N[0, levels], sim.static_load_N[0], tuple(sim.wheel_names)
 
 
-def _result(prob, record, options, out, values, theta_mean, diag, ids, seed, runtime, eta):
+def _result(prob, record, options, out, values, theta_mean, diag, ids, seed, runtime, eta,
+            road=None):
     space = prob.space
     w = np.full(values.shape[0], 1.0 / values.shape[0])
     ci = weighted_quantiles(values, w, np.array([0.025, 0.975]))
@@ -192,7 +204,8 @@ def _result(prob, record, options, out, values, theta_mean, diag, ids, seed, run
         roles=tuple(r for _, r in space.reported), prior_mean=p_mean, prior_std=p_std,
         history_x=np.array(log.exponent), history_label="tempering exponent",
         diagnostics=diag, choices=_choices(prob, options, eta), runtime_s=runtime,
-        evaluations=out.n_evaluations, extra={"learning_rate": eta})
+        evaluations=out.n_evaluations + (road or {}).get("road_passages", 0),
+        extra={"learning_rate": eta, **(road or {})})
 
 
 def _eta_sentence(eta: float, adjust: bool) -> str:

@@ -70,10 +70,16 @@ class IdentificationResult:
     extra: dict = field(default_factory=dict)
 
     def parameters_json(self) -> dict:
-        """``{NAME: {"mean", "std", "ci95": [lo, hi]}}`` in natural units."""
-        return {n: {"mean": float(self.mean[i]), "std": float(self.std[i]),
-                    "ci95": [float(self.ci95[0, i]), float(self.ci95[1, i])]}
-                for i, n in enumerate(self.names)}
+        """``{NAME: {"mean", "std", "ci95": [lo, hi]}}`` in natural units, with
+        ``std_given_road`` (the std before the survey's error was carried in) when it was."""
+        given = self.extra.get("std_given_road")
+        out = {n: {"mean": float(self.mean[i]), "std": float(self.std[i]),
+                   "ci95": [float(self.ci95[0, i]), float(self.ci95[1, i])]}
+               for i, n in enumerate(self.names)}
+        if given is not None:
+            for i, n in enumerate(self.names):
+                out[n]["std_given_road"] = float(given[i])
+        return out
 
     def to_json(self) -> dict:
         """The CLI's ``--json`` document."""

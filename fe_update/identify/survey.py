@@ -73,12 +73,23 @@ class SurveyFit:
         """The survey's error std (m): N = 2 sigma^2 step."""
         return float(np.sqrt(self.noise_m3 / (2.0 * self.step_m)))
 
+    def _roughness(self, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(S_r = a n^-2 (m^3) with 1 at n = 0, the mask n > 0)."""
+        n = np.asarray(n, float)
+        positive = n > 0
+        return self.roughness_m3 / np.where(positive, n, 1.0) ** 2, positive
+
     def wiener_gain(self, n: np.ndarray) -> np.ndarray:
         """H(n) = S_r / (S_r + N) at spatial frequencies n (cycles/m); 1 at n = 0."""
-        n = np.asarray(n, float)
-        with np.errstate(divide="ignore"):
-            s_r = self.roughness_m3 / np.where(n > 0, n, 1.0) ** 2
-        return np.where(n > 0, s_r / (s_r + self.noise_m3), 1.0)
+        s_r, positive = self._roughness(n)
+        return np.where(positive, s_r / (s_r + self.noise_m3), 1.0)
+
+    def error_psd(self, n: np.ndarray) -> np.ndarray:
+        """One-sided PSD (m^3) of the road's error left by the Wiener estimate, r - H survey:
+        S_r N / (S_r + N) (Wiener 1949): the survey's noise N where the road dominates, the
+        road's own S_r where the noise does; N at n = 0."""
+        s_r, positive = self._roughness(n)
+        return np.where(positive, s_r * self.noise_m3 / (s_r + self.noise_m3), self.noise_m3)
 
 
 def hann_patch_gain(n: np.ndarray, contact_length_m: float) -> np.ndarray:
@@ -120,6 +131,18 @@ def fit_survey_spectrum(z_m: np.ndarray, step_m: float) -> SurveyFit | None:
     return fit if fit.roughness_m3 / PLAUSIBLE_CYCLES_M**2 > fit.noise_m3 else None
 
 
+def stationary_draws(psd, n_points: int, step_m: float, n_draws: int,
+                     rng: np.random.Generator) -> np.ndarray:
+    """(n_draws, n_points) zero-mean Gaussian sequences at step_m with the one-sided PSD
+    ``psd(n)`` (m^3, n cycles/m): white noise coloured in the frequency domain over twice the
+    length, of which the first half is kept (no wrap-around correlation)."""
+    m = 2 * int(n_points)
+    n = np.fft.rfftfreq(m, step_m)
+    gain = np.sqrt(psd(n) / (2.0 * step_m))
+    white = rng.standard_normal((int(n_draws), m))
+    return np.fft.irfft(np.fft.rfft(white, axis=1) * gain, m, axis=1)[:, :n_points]
+
+
 def filtered_track(z_m: np.ndarray, step_m: float, fit: SurveyFit | None,
                    contact_length_m: float) -> np.ndarray:
     """The track z_m (n_z,) m through H(n) P(n) (no H when fit is None), by FFT of its even
@@ -139,7 +162,9 @@ def filtered_track(z_m: np.ndarray, step_m: float, fit: SurveyFit | None,
 class RoadEstimate:
     """The two wheel tracks the wheels see, left_m and right_m (n_x,) m on the grid x_m, and
     how they were made: ``fits`` (SurveyFit per surveyed track, empty when no Wiener filter),
-    ``contact_length_m`` and ``reason`` (why no Wiener filter, or "")."""
+    ``contact_length_m`` and ``reason`` (why no Wiener filter, or ""); ``survey`` (the
+    workbook Profile), ``interpolation`` and ``column_fits`` (profile column -> SurveyFit)
+    let :meth:`error_draws` draw what the estimate leaves out."""
 
     x_m: np.ndarray
     left_m: np.ndarray
@@ -147,6 +172,9 @@ class RoadEstimate:
     fits: tuple[SurveyFit, ...]
     contact_length_m: float
     reason: str = ""
+    survey: object = None
+    interpolation: str = "cubic"
+    column_fits: dict | None = None
 
     def sentence(self) -> str:
         patch = (f"under a raised-cosine tyre patch of {self.contact_length_m:g} m"
@@ -158,6 +186,31 @@ class RoadEstimate:
         return (f"Road: the survey's Wiener estimate E[road | survey] (fitted to the survey: "
                 f"roughness Gd(0.1) = {gd} m^3, ISO 8608 class {self.fits[0].iso_class}; "
                 f"survey error {err} mm every {self.fits[0].step_m:g} m), {patch}.")
+
+    def error_draws(self, n_draws: int, rng: np.random.Generator) -> np.ndarray | None:
+        """(n_draws, 2, n_x) m: draws of the road's error r - estimate on the grid, left and
+        right track (None without a Wiener estimate). Each surveyed column's error is drawn
+        at the survey points with :meth:`SurveyFit.error_psd`, independently of the others
+        (each track is surveyed, and fitted, on its own), then interpolated and put under the
+        tyre patch as the estimate was: the conditional law of the road given the survey,
+        about its mean (a Gaussian road)."""
+        from dataclasses import replace
+
+        from fe_update.vbi.profile import survey_tracks
+
+        if not self.column_fits:
+            return None
+        ch = np.asarray(self.survey.chainage_m, float)
+        step = self.fits[0].step_m
+        draws = {k: 1e3 * stationary_draws(f.error_psd, ch.size, step, n_draws, rng)
+                 for k, f in self.column_fits.items()}
+        dx = float(self.x_m[1] - self.x_m[0])
+        out = np.empty((int(n_draws), 2, self.x_m.size))
+        for i in range(int(n_draws)):
+            one = replace(self.survey, **{k: d[i] for k, d in draws.items()})
+            for j, t in enumerate(survey_tracks(one, self.x_m, self.interpolation)):
+                out[i, j] = filtered_track(t, dx, None, self.contact_length_m)
+        return out
 
 
 def _survey_step(chainage_m: np.ndarray) -> tuple[float, str]:
@@ -176,26 +229,36 @@ def _survey_step(chainage_m: np.ndarray) -> tuple[float, str]:
 _TRACKS = ("left_mm", "right_mm")
 
 
+def _column_fits(profile) -> tuple[float, dict, str]:
+    """(step, fits, reason): the survey's step and, per surveyed column of the workbook
+    Profile (the centreline and each wheel track given), its spectral fit; no fits and why
+    when the survey is too short or uneven or a column's spectrum is not a road's."""
+    step, reason = _survey_step(np.asarray(profile.chainage_m, float))
+    if reason:
+        return step, {}, reason
+    columns = [k for k in ("elevation_mm",) + _TRACKS if getattr(profile, k) is not None]
+    fits = {k: fit_survey_spectrum(1e-3 * np.asarray(getattr(profile, k), float), step)
+            for k in columns}
+    if any(f is None for f in fits.values()):
+        return step, {}, " (its spectrum is not a road's: flat, or noise above roughness)"
+    return step, fits, ""
+
+
 def wiener_profile(profile, wiener: bool = True):
-    """(profile, fits, reason): the workbook Profile with each surveyed track (and the
-    centreline) replaced by its Wiener estimate at the survey points, each fitted to its own
-    survey (module docstring); the profile unchanged, no fits and why, when it cannot be."""
+    """(profile, fits, reason): the workbook Profile with each surveyed column (the
+    centreline and each wheel track given) replaced by its Wiener estimate at the survey
+    points, each fitted to its own survey (module docstring), and the fits (column ->
+    SurveyFit); the profile unchanged, no fits and why, when it cannot be."""
     from dataclasses import replace
 
     if not wiener:
-        return profile, (), " (no Wiener filter asked for)"
-    step, reason = _survey_step(np.asarray(profile.chainage_m, float))
+        return profile, {}, " (no Wiener filter asked for)"
+    step, fits, reason = _column_fits(profile)
     if reason:
-        return profile, (), reason
-    sources = {k: getattr(profile, k) for k in ("elevation_mm",) + _TRACKS
-               if getattr(profile, k) is not None}
-    fits = {k: fit_survey_spectrum(1e-3 * np.asarray(v, float), step) for k, v in sources.items()}
-    if any(f is None for f in fits.values()):
-        return profile, (), " (its spectrum is not a road's: flat, or noise above roughness)"
-    new = {k: 1e3 * filtered_track(1e-3 * np.asarray(v, float), step, fits[k], 0.0)
-           for k, v in sources.items()}
-    shown = [fits[k] for k in _TRACKS if k in fits] or [fits["elevation_mm"]]
-    return replace(profile, **new), tuple(shown), ""
+        return profile, {}, reason
+    new = {k: 1e3 * filtered_track(1e-3 * np.asarray(getattr(profile, k), float), step, f, 0.0)
+           for k, f in fits.items()}
+    return replace(profile, **new), fits, ""
 
 
 def road_estimate(profile, x_m: np.ndarray, interpolation: str, contact_length_m: float,
@@ -212,4 +275,6 @@ def road_estimate(profile, x_m: np.ndarray, interpolation: str, contact_length_m
     left, right = survey_tracks(estimate, x, interpolation)
     dx = float(x[1] - x[0])
     tracks = [filtered_track(t, dx, None, contact_length_m) for t in (left, right)]
-    return RoadEstimate(x, tracks[0], tracks[1], fits, contact_length_m, reason)
+    shown = tuple(fits[k] for k in _TRACKS if k in fits) or tuple(fits.values())
+    return RoadEstimate(x, tracks[0], tracks[1], shown, contact_length_m, reason, profile,
+                        interpolation, fits)

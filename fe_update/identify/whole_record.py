@@ -232,14 +232,14 @@ def learning_rate(target: RecordTarget, z_mean: np.ndarray, cov: np.ndarray) -> 
     n_b = g.shape[0]
     d = g - g.mean(axis=0)
     J = n_b / max(n_b - 1, 1) * d.T @ d
-    H = np.linalg.inv(cov) - _prior_curvature(target.priors, z_mean)
+    H = np.linalg.inv(cov) - prior_curvature(target.priors, z_mean)
     w, v = np.linalg.eigh(0.5 * (H + H.T))
     w = np.maximum(w, 1e-12 * w.max())
     h_inv = (v / w) @ v.T
     return float(np.clip(p / np.trace(h_inv @ J), 0.02, 1.0))
 
 
-def _prior_curvature(priors, z: np.ndarray) -> np.ndarray:
+def prior_curvature(priors, z: np.ndarray) -> np.ndarray:
     """(p, p) minus the Hessian of the log prior in internal coordinates (only the normal
     priors curve it; numerically, by central differences)."""
     p = z.size

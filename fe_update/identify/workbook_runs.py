@@ -33,7 +33,8 @@ OPTION_FLAGS = {"vehicle_model": "--vehicle-model", "n_particles": "--particles"
                 "noise_ratio": "--noise-ratio", "prior_width": "--prior-width",
                 "substeps": "--substeps", "method": "--method", "highpass_hz": "--highpass-hz",
                 "lowpass_hz": "--lowpass-hz", "measurement": "--highpass-hz/--lowpass-hz",
-                "bridge_damping": "--bridge-damping", "survey_filter": "--survey-filter"}
+                "bridge_damping": "--bridge-damping", "survey_filter": "--survey-filter",
+                "survey_error": "--survey-error"}
 
 
 def identify_options(vehicle_model: int = 1, particles: int | None = None,
@@ -42,7 +43,8 @@ def identify_options(vehicle_model: int = 1, particles: int | None = None,
                      highpass_hz: float | None = None,
                      lowpass_hz: float | None = None,
                      bridge_damping: str = "model",
-                     survey_filter: str = "wiener") -> IdentifyOptions:
+                     survey_filter: str = "wiener",
+                     survey_error: str = "propagate") -> IdentifyOptions:
     """Validated :class:`IdentifyOptions`; a bad value is a one-line InputError naming its flag."""
     try:
         band = MeasurementOptions(highpass_hz=highpass_hz, lowpass_hz=lowpass_hz)
@@ -52,7 +54,8 @@ def identify_options(vehicle_model: int = 1, particles: int | None = None,
         return IdentifyOptions(vehicle_model=vehicle_model, n_particles=particles,
                                noise_ratio=noise_ratio, prior_width=prior_width,
                                substeps=substeps, method=method, measurement=band,
-                               bridge_damping=bridge_damping, survey_filter=survey_filter)
+                               bridge_damping=bridge_damping, survey_filter=survey_filter,
+                               survey_error=survey_error)
     except ValueError as exc:
         raise _option_error(exc, None) from None
 
@@ -102,7 +105,8 @@ def select_run(wb, run_id: str | None):
 
 def surveyed_road(wb, length_m, interpolation: str = "cubic", contact_length_m: float = 0.0,
                   wiener: bool = False):
-    """Road under the wheels and the report's sentence on it (None without a survey): the
+    """Road under the wheels and how it was made (a
+    :class:`~fe_update.identify.survey.RoadEstimate`, None without a survey): the
     ``profile`` sheet resampled on a ROAD_DX_M grid by a cubic spline (end values held beyond
     the survey), or a smooth road without one. With ``wiener`` the survey's error is removed
     by its Wiener estimate, and with ``contact_length_m`` > 0 the tyre's raised-cosine patch
@@ -124,7 +128,29 @@ def surveyed_road(wb, length_m, interpolation: str = "cubic", contact_length_m: 
         raise InputError(f"{wb.path}: sheet 'profile' has {n_points} distinct chainages; "
                          f"expected at least 4 survey points")
     est = road_estimate(wb.profile, x, interpolation, contact_length_m, wiener)
-    return build_road(x, None, est.left_m[None], est.right_m[None], 1), est.sentence()
+    return build_road(x, None, est.left_m[None], est.right_m[None], 1), est
+
+
+#: the stream of the road's error draws (apart from the sampler's: same seed, same draws)
+ROAD_ERROR_STREAM = 8608
+
+
+def road_errors(estimate, options: IdentifyOptions, seed: int | None):
+    """(draws (K, 2, n_x) m or None, the report's sentence or None) of the survey's error
+    that the default method carries into the posterior (:mod:`.road_uncertainty`)."""
+    from fe_update.identify.road_uncertainty import ROAD_DRAWS
+
+    if estimate is None or options.method != "smc":
+        return None, None
+    if options.survey_error == "ignore":
+        return None, ("Survey error: not carried into the posterior (--survey-error ignore); "
+                      "the intervals are conditional on the road estimate.")
+    draws = estimate.error_draws(ROAD_DRAWS, np.random.default_rng([seed or 0,
+                                                                    ROAD_ERROR_STREAM]))
+    if draws is None:
+        return None, ("Survey error: not carried into the posterior (no spectral fit of the "
+                      "survey); the intervals are conditional on the road as surveyed.")
+    return draws, None
 
 
 #: the report's sentence when ``--bridge-damping measured`` finds no law
@@ -182,13 +208,17 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
     sensors_xy = np.array([xy[s] for s in rec.sensor_ids], float)
     record = PassageRecord(rec.time_s, rec.data, sensors_xy, rec.sensor_ids, run_.run_id)
     smc = options.method == "smc"
-    road, road_sentence = surveyed_road(wb, _length_m(bridge), profile_interpolation,
-                                        options.contact_length_m if smc else 0.0,
-                                        smc and options.survey_filter == "wiener")
-    passage = Passage(run_.speed_kmh, run_.lane_y_m, run_.direction, run_.entry_time_s, road)
+    road, estimate = surveyed_road(wb, _length_m(bridge), profile_interpolation,
+                                   options.contact_length_m if smc else 0.0,
+                                   smc and options.survey_filter == "wiener")
+    errors, error_sentence = road_errors(estimate, options, seed)
+    passage = Passage(run_.speed_kmh, run_.lane_y_m, run_.direction, run_.entry_time_s, road,
+                      errors)
     res = identify_passage(bridge, nominal, record, passage, options,
                            np.random.default_rng(seed), seed=seed)
-    added = (road_sentence,) if smc and road_sentence else ()
+    added = (estimate.sentence(),) if smc and estimate is not None else ()
+    error_sentence = res.extra.get("survey_error_note", error_sentence)
+    added += (error_sentence,) if error_sentence else ()
     if measured:
         added += (law.sentence(bridge.frequencies_hz) if law is not None else NO_LAW,)
     return replace(res, choices=res.choices + added) if added else res

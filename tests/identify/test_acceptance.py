@@ -57,9 +57,10 @@ def identify_case(case: str, bridge_damping: str = "model") -> list[dict]:
         options = IdentifyOptions(vehicle_model=vm, bridge_damping=bridge_damping)
         res = identify_workbook_run(wb, model, run.run_id, options, seed=i)
         for j, name in enumerate(res.names):
-            if name in asserted:
+            if name in truth["truck"]:  # every reported parameter the generator knows
                 t = truth["truck"][name]
                 rows.append({"case": case, "run": run.run_id, "parameter": name, "truth": t,
+                             "asserted": name in asserted,
                              "mean": float(res.mean[j]), "std": float(res.std[j]),
                              "lo": float(res.ci95[0, j]), "hi": float(res.ci95[1, j]),
                              "eta": res.extra.get("learning_rate"),
@@ -98,7 +99,8 @@ def identified_measured():
 
 
 def _model1(rows):
-    return [r for r in rows if r["case"] in MODEL1]
+    """The Model-1 rows of the parameters with an accuracy limit."""
+    return [r for r in rows if r["case"] in MODEL1 and r["asserted"]]
 
 
 @pytest.mark.slow
@@ -116,8 +118,8 @@ def test_enough_independent_cases():
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="issue 11 not fully met: measured over 20 runs, sprung "
-                   "masses 40/40 within 3 % (max 2.8 %), suspensions 39/40 within 10 % (max "
-                   "17.1 %), dampers 38/40 within 20 % (max 25.1 %)")
+                   "masses 40/40 within 3 % (max 2.7 %), suspensions 39/40 within 10 % (max "
+                   "15.3 %), dampers 38/40 within 20 % (max 22.6 %)")
 def test_model1_errors_within_the_issue_limits(identified):
     """Sprung masses within 3 %, suspension stiffnesses within 10 %, dampers within 20 %,
     in every Model-1 run."""
@@ -126,19 +128,22 @@ def test_model1_errors_within_the_issue_limits(identified):
 
 
 @pytest.mark.slow
-def test_estimates_within_three_std_but_two(identified):
-    """Issue 11 asks for |mean - truth| <= 3 posterior std for every identified parameter in
-    every case; measured: 133 of 136 (run, parameter) pairs, the other three at 3.2, 3.3 and
-    3.4 std (two dampers and a sprung mass). Not met; this guards the measured state: at most 3 % of the pairs beyond 3 std
-    and none beyond 4 std."""
+def test_estimates_within_three_std(identified):
+    """|mean - truth| <= 3 posterior std for every parameter in every case: every reported
+    parameter with a truth (sprung, unsprung and axle masses, suspensions, dampers, tyres;
+    232 pairs over the 24 runs; measured max 2.8 std, 2.4 for the 136 with accuracy limits).
+    The survey's error carried into the posterior (road_uncertainty) made it so: given the
+    road estimate, 133 of the 136 were within 3 std (max 3.4)."""
     z = np.array([abs(r["z"]) for r in identified])
-    assert np.mean(z > 3.0) <= 0.03 and z.max() <= 4.0, sorted(z)[-5:]
+    assert len(z) == 20 * 10 + 4 * 8
+    assert z.max() <= 3.0, sorted(z)[-5:]
 
 
 @pytest.mark.slow
 def test_interval_coverage(identified):
     """The 95 % intervals cover the truth in at least 80 % of the (run, parameter) pairs
-    over at least 20 Model-1 runs."""
+    over at least 20 Model-1 runs (measured: 97.5 % of 120 sprung masses, suspensions and
+    dampers)."""
     rows = _model1(identified)
     assert len({(r["case"], r["run"]) for r in rows}) >= 20
     cover = np.mean([r["covered"] for r in rows])
@@ -148,12 +153,12 @@ def test_interval_coverage(identified):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="issue 11 not met for Model-3: measured 13 of 16 corner "
-                   "stiffnesses within 10 % (max 12.3 %), every one within 3 std")
+                   "stiffnesses within 10 % (max 12.4 %), every one within 3 std")
 def test_model3_suspension_stiffnesses_within_10pct(identified):
     """Model-3: the four corner suspension stiffnesses within 10 % in every run. (With
     another SMC seed for every run: 14 of 16, max 11.3 %; the learning rate is at its floor
     0.02 in 3 of the 4 runs, and every corner is within 1.3 std.)"""
-    rows = [r for r in identified if r["case"] in MODEL3]
+    rows = [r for r in identified if r["case"] in MODEL3 and r["asserted"]]
     assert len(rows) == 4 * 4
     bad = [r for r in rows if abs(r["error"]) > 0.10]
     assert not bad, bad
@@ -163,20 +168,20 @@ def test_model3_suspension_stiffnesses_within_10pct(identified):
 def test_measured_bridge_damping_guards_its_dampers(identified_measured):
     """With ``bridge_damping = 'measured'`` (a Rayleigh law fitted to each workbook's modes
     sheet, whose ratios carry a 20 % OMA scatter about the true bridge's damping), measured:
-    the Model-1 dampers 39/40 within 20 % (max 20.5 %; with the model file's ratio 38/40,
-    max 25.1 %), the sprung masses 40/40 within 3 % (max 2.5 %), the Model-3 corners 16/16
-    within 10 % (max 9.8 %; by default 13/16), and one (run, parameter) pair beyond 3 std
-    (3.25). The suspensions are not better: 35/40 within 10 % (max 16.0 %). Issue 11's
-    limits are the default's (strict xfail) tests; this guards the measured state: the sprung
-    masses within 3 %, at most one damper beyond 20 % and none beyond 25 %, at most one
-    corner beyond 10 % and none beyond 15 %, and the pairs beyond 3 std as the default
-    guard."""
+    the Model-1 dampers 40/40 within 20 % (max 18.2 %; with the model file's ratio 38/40,
+    max 22.6 %), the sprung masses 40/40 within 3 % (max 2.5 %), the Model-3 corners 15/16
+    within 10 % (max 10.1 %; by default 13/16), and every pair within 3 std (max 2.4). The
+    suspensions are not better: 35/40 within 10 % (max 15.2 %). Issue 11's limits are the
+    default's (strict xfail) tests; this guards the measured state: the sprung masses within
+    3 %, at most one damper beyond 20 % and none beyond 25 %, at most one corner beyond 10 %
+    and none beyond 15 %, and every pair within 3 std."""
     rows = _model1(identified_measured)
     assert not [r for r in rows if r["parameter"] in SPRUNG and abs(r["error"]) > 0.03]
     dampers = np.array([abs(r["error"]) for r in rows if r["parameter"] in DAMP])
     assert np.sum(dampers > 0.20) <= 1 and dampers.max() <= 0.25, np.sort(dampers)[-3:]
-    corners = np.array([abs(r["error"]) for r in identified_measured if r["case"] in MODEL3])
+    corners = np.array([abs(r["error"]) for r in identified_measured
+                        if r["case"] in MODEL3 and r["asserted"]])
     assert corners.size == 16
     assert np.sum(corners > 0.10) <= 1 and corners.max() <= 0.15, np.sort(corners)[-3:]
     z = np.array([abs(r["z"]) for r in identified_measured])
-    assert np.mean(z > 3.0) <= 0.03 and z.max() <= 4.0, sorted(z)[-5:]
+    assert z.max() <= 3.0, sorted(z)[-5:]

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -118,6 +118,7 @@ def test_the_workbooks_law_reaches_the_chain_bridge():
 @dataclass(frozen=True)
 class _Stub:
     choices: tuple = ()
+    extra: dict = field(default_factory=dict)
 
 
 def _capture_bridges(monkeypatch) -> list:

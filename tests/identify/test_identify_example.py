@@ -60,20 +60,16 @@ def test_example_workbook_truck_identified(identified):
     assert np.all(np.abs(rel) < np.array(list(MASS_STIFF.values())))
 
 
-#: R1 misses issue 11's limits (front damper +20.1 % at z 6.2, rear sprung mass z -3.6); R3
-#: only just (front damper z 3.38): its test guards that state with 3.5 std
-Z_LIMIT = {"R1": 3.0, "R3": 3.5}
-
-
 @pytest.mark.slow
 def test_example_workbook_dampers_and_intervals(identified, request):
     """Dampers within 20 % and every reported parameter above within 3 posterior std (issue
-    11); R1 is an expected failure (strict), R3 is held to 3.5 std (measured 3.38)."""
+    11); R1 is an expected failure (strict). Measured: R3's front damper +16.5 % at z 2.83
+    (3.38 before the survey's error was carried into the posterior)."""
     if identified[0] == "R1":
         request.applymarker(pytest.mark.xfail(strict=True, reason="issue 11 not met on the "
-                                              "example: measured R1 front damper +20.1 % (z 6.2), "
-                                              "rear sprung mass z -3.6"))
+                                              "example: measured R1 front damper +18.7 % (z 5.0), "
+                                              "rear sprung mass z -3.1"))
     rel, _ = _errors(identified, DAMPERS)
     assert np.all(np.abs(rel) < 0.20)
     _, z = _errors(identified, {**MASS_STIFF, **DAMPERS})
-    assert np.all(np.abs(z) <= Z_LIMIT[identified[0]])
+    assert np.all(np.abs(z) <= 3.0)

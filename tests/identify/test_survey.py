@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
+from fe_update.identify.road_uncertainty import ROAD_DRAWS
 from fe_update.identify.survey import (
     MIN_POINTS,
     filtered_track,
@@ -175,12 +176,14 @@ def test_a_flat_survey_is_left_flat_with_a_reason():
     assert not np.any(est.left_m) and not np.any(est.right_m)
 
 
-def test_the_option_reaches_the_road_and_the_report(monkeypatch):
+def test_the_options_reach_the_road_and_the_report(monkeypatch):
     """identify_workbook_run: smc states the road in the report and drives the truck on the
-    Wiener estimate; --survey-filter none on the survey as surveyed; the bootstrap filter
-    gets the survey as surveyed under point contact (its road unchanged by this module) and
+    Wiener estimate, with draws of its error to carry into the posterior; --survey-filter
+    none on the survey as surveyed, with no draws (no fit) and a sentence saying so;
+    --survey-error ignore with no draws and its sentence; the bootstrap filter gets the
+    survey as surveyed under point contact (its road unchanged by this module), no draws and
     no sentence. identify_passage is stubbed: this checks the wiring only."""
-    from dataclasses import dataclass
+    from dataclasses import dataclass, field
 
     import fe_update.identify.workbook_runs as wr
     from fe_update.identify.options import IdentifyOptions
@@ -190,11 +193,13 @@ def test_the_option_reaches_the_road_and_the_report(monkeypatch):
     @dataclass(frozen=True)
     class Stub:
         choices: tuple = ()
+        extra: dict = field(default_factory=dict)
 
-    roads = []
+    roads, errors = [], []
 
     def fake(bridge, nominal, record, passage, *args, **kwargs):
         roads.append(passage.road)
+        errors.append(passage.road_errors)
         return Stub()
 
     monkeypatch.setattr(wr, "identify_passage", fake)
@@ -203,18 +208,26 @@ def test_the_option_reaches_the_road_and_the_report(monkeypatch):
     smc = wr.identify_workbook_run(wb, beam, "R1", IdentifyOptions())
     none = wr.identify_workbook_run(wb, beam, "R1", IdentifyOptions(survey_filter="none"))
     boot = wr.identify_workbook_run(wb, beam, "R1", IdentifyOptions(method="bootstrap"))
+    ignore = wr.identify_workbook_run(wb, beam, "R1", IdentifyOptions(survey_error="ignore"))
     assert smc.choices[0].startswith("Road: the survey's Wiener estimate")
     assert none.choices[0].startswith("Road: the survey as surveyed (no Wiener filter")
     assert boot.choices == ()
+    # the survey's error: drawn for the default, on the road's grid; not without a fit
+    assert errors[0].shape == (ROAD_DRAWS, 2, roads[0].x_m.size) and np.std(errors[0]) > 0
+    assert errors[1] is None and "no spectral fit" in none.choices[1]
+    assert errors[2] is None and errors[3] is None
+    assert "--survey-error ignore" in ignore.choices[1]
     raw_left, _ = survey_tracks(wb.profile, roads[2].x_m, "cubic")
     assert np.array_equal(roads[2].elevation_m[0, 0], raw_left)
     assert not np.allclose(roads[0].elevation_m, roads[1].elevation_m)
 
 
-def test_a_bad_survey_filter_is_one_line_naming_its_flag():
-    """The option's value is checked where the options are made: one InputError line."""
+def test_a_bad_survey_option_is_one_line_naming_its_flag():
+    """The options' values are checked where the options are made: one InputError line."""
     from fe_update.errors import InputError
     from fe_update.identify.workbook_runs import identify_options
 
     with pytest.raises(InputError, match="--survey-filter = 'median'"):
         identify_options(survey_filter="median")
+    with pytest.raises(InputError, match="--survey-error = 'drop'"):
+        identify_options(survey_error="drop")

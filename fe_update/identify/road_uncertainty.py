@@ -1,0 +1,152 @@
+"""The survey's error carried into the posterior (issue 11, item 8: how far to trust the
+result).
+
+The identification is conditional on the road estimate ``r_hat = E[r | survey]``
+(:mod:`fe_update.identify.survey`). The true road differs from it by an error ``e`` whose law
+the survey's own spectral fit gives (the Wiener filter's error, PSD ``S_r N / (S_r + N)``
+per surveyed track, :meth:`~fe_update.identify.survey.RoadEstimate.error_draws`). One
+realisation of ``e`` moves the whole posterior; a posterior conditional on ``r_hat`` leaves
+that out and is too narrow by it. This is the variance of a two-step estimator whose first
+step (the road from the survey) is itself an estimate (Murphy & Topel 1985; in Bayesian
+terms the posterior marginalised over the input's error, Carroll et al. 2006, ch. 9), taken
+to first order:
+
+* the power posterior's log density has at its mean ``z_bar`` some gradient (zero at a
+  Gaussian posterior's mode); under a road ``r_hat + e`` the mean moves to where the
+  gradient is the same. Two chord-Newton steps from the mean find that point:
+  ``dz <- dz + C [eta grad log L(z_bar + dz; r_hat + e) - P0 dz - g0]``, with
+  ``g0 = eta grad log L(z_bar; r_hat)``, ``C`` the posterior covariance in internal
+  coordinates (``C^-1`` is the curvature held), ``P0`` the prior's curvature (the weighing's normal priors) and
+  ``eta`` the learning rate (:func:`~fe_update.identify.whole_record.learning_rate`); the
+  first step alone is the classical first-order shift;
+* K draws ``e_k`` give K shifts ``dz_k``; the road's part of the covariance is
+  ``C_e = sum_k dz_k dz_k^T / K``;
+* the reported posterior is the cloud convolved with N(0, C_e): each particle moves by a
+  random combination of the shifts (centred, so the mean stays where it was); a particle
+  the prior's bounds would not hold is drawn again, then kept in place.
+
+The gradients are central differences (steps of 0.2 posterior std) in batched passes of
+``ROADS_PER_PASS`` roads x 2 p parameter sets: ``2 p (1 + 2 K)`` passages in all. The fit
+diagnostics and the predictive band stay conditional on ``r_hat``.
+
+Checked against multiple imputation (Rubin 1987; tests/identify/test_road_uncertainty.py):
+re-identifying a run under 16 road draws gives a total std of which this one is 0.8-1.3 x.
+A road drawn so also raises the misfit, and each imputation's own posterior is wider; here
+that part of the variance shows in the shifts' spread instead.
+
+Shapes: z (n_particles, p) internal coordinates; roads (K, 2, n_x) m.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fe_update.vbi.profile import RoadProfile
+
+#: draws of the road's error (the Monte Carlo error of C_e's std is ~ 1 / sqrt(2 K) = 12 %)
+ROAD_DRAWS = 32
+#: roads per batched pass (each with 2 p parameter sets)
+ROADS_PER_PASS = 8
+#: attempts at a widened particle inside the prior's bounds
+REDRAWS = 5
+#: chord-Newton steps of each shift (module docstring)
+NEWTON_STEPS = 2
+
+
+@dataclass(frozen=True)
+class RoadSpread:
+    """The road's part of the posterior: ``shifts`` (K, p) the posterior mean's first-order
+    move under each road draw (internal coordinates), ``z`` (n, p) the widened cloud,
+    ``passages`` the simulated passages it took."""
+
+    shifts: np.ndarray
+    z: np.ndarray
+    passages: int = 0
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """C_e (p, p), internal coordinates."""
+        return self.shifts.T @ self.shifts / self.shifts.shape[0]
+
+
+def score_under_roads(target, road: RoadProfile, errors: np.ndarray, centres: np.ndarray,
+                      step: np.ndarray) -> np.ndarray:
+    """(K, p) gradients of log L by central differences of steps (p,): under road plus
+    errors[k] (errors (K, 2, n_x) m on the road's grid; a zero error is the road itself) at
+    centres[k] (centres (K, p) internal coordinates). ``target`` is the record's
+    :class:`~fe_update.identify.whole_record.RecordTarget`."""
+    p = step.size
+    out = []
+    for i in range(0, errors.shape[0], ROADS_PER_PASS):
+        chunk = road.elevation_m[0][None] + errors[i:i + ROADS_PER_PASS]
+        k = chunk.shape[0]
+        z = centres[i:i + k, None, :] + np.concatenate([np.diag(step), -np.diag(step)])[None]
+        batch = RoadProfile(road.x_m, np.repeat(chunk, 2 * p, axis=0))
+        pred = target.forward.on_roads(batch)(target.priors.to_natural(z.reshape(-1, p)))
+        ll = target.log_lik(target.band_energy(target.observed[None] - pred))
+        ll = ll.reshape(k, 2 * p)
+        out.append((ll[:, :p] - ll[:, p:]) / (2.0 * step))
+    return np.concatenate(out)
+
+
+def road_spread(target, road: RoadProfile, errors: np.ndarray, z: np.ndarray, eta: float,
+                rng: np.random.Generator) -> RoadSpread:
+    """The cloud z (n, p) widened by the road's error (module docstring); errors (K, 2, n_x)
+    m are draws of r - r_hat on the road's grid."""
+    from fe_update.identify.whole_record import prior_curvature
+
+    z_mean = z.mean(axis=0)
+    cov = np.atleast_2d(np.cov(z, rowvar=False))
+    step = 0.2 * np.sqrt(np.diag(cov))
+    p0 = prior_curvature(target.priors, z_mean)
+    k = errors.shape[0]
+    base = eta * score_under_roads(target, road, np.zeros((1,) + errors.shape[1:]),
+                                   z_mean[None], step)[0]
+    shifts = np.zeros((k, z_mean.size))
+    for _ in range(NEWTON_STEPS):
+        # the chord method: the posterior's curvature cov^-1 held, the stationarity of the
+        # mean under r_hat (base) the reference; prior curvature p0 (the weighing's normals)
+        grad = eta * score_under_roads(target, road, errors, z_mean + shifts, step)
+        shifts = shifts + (grad - base - shifts @ p0) @ cov
+    if not np.all(np.isfinite(base)):
+        shifts = np.zeros((0, z_mean.size))
+    shifts = shifts[np.all(np.isfinite(shifts), axis=1)]
+    passages = 2 * z_mean.size * (1 + NEWTON_STEPS * k)
+    return RoadSpread(shifts, _convolved(z, shifts, target.priors, rng), passages)
+
+
+def _convolved(z: np.ndarray, shifts: np.ndarray, priors, rng) -> np.ndarray:
+    """z (n, p) + draws of N(0, shifts^T shifts / K), centred, inside the prior's bounds."""
+    k = shifts.shape[0]
+    if k == 0:
+        return z
+    add = rng.standard_normal((z.shape[0], k)) @ shifts / np.sqrt(k)
+    out = z + (add - add.mean(axis=0))
+    for _ in range(REDRAWS):
+        outside = ~np.isfinite(priors.log_density_internal(out))
+        if not outside.any():
+            return out
+        redo = rng.standard_normal((int(outside.sum()), k)) @ shifts / np.sqrt(k)
+        out[outside] = z[outside] + redo
+    outside = ~np.isfinite(priors.log_density_internal(out))
+    out[outside] = z[outside]
+    return out
+
+
+def survey_error_sentence(std_given_road: np.ndarray, std: np.ndarray, reported,
+                          n_draws: int) -> str:
+    """The report's sentence: how much the survey's error widened each reported std (n_r,)
+    (``reported``: (name, role) pairs)."""
+    if n_draws == 0:
+        return ("Survey error: not carried into the posterior (the record could not be "
+                "simulated under the drawn roads); the intervals are conditional on the road "
+                "estimate.")
+    factor = std / np.maximum(std_given_road, 1e-300)
+    top = int(np.argmax(factor))
+    return (f"Survey error: the road estimate's error ({n_draws} draws of the road given "
+            f"the survey, PSD S_r N / (S_r + N) per track) is carried into the posterior to "
+            f"first order (the two-step correction of Murphy & Topel 1985): it widens the "
+            f"posterior std by {factor.min():.2f}-{factor.max():.2f} x (most: "
+            f"{reported[top][0]}).")
