@@ -131,6 +131,9 @@ class RecordForward:
         return replace(self, road=road, chunk=road.n_batch)
 
     def _batch(self, theta: np.ndarray) -> np.ndarray:
+        if self.road is not None and theta.shape[0] != self.road.n_batch:
+            raise ValueError(f"{theta.shape[0]} parameter sets for {self.road.n_batch} roads; "
+                             f"on_roads pairs them one to one")
         w = self.window
         lo = max(w.first - self.chain.half_width, 0)  # the chain reads no earlier level
         fast = station_accelerations(self.stepper, self.space.vehicles(theta), lo, self.road)

@@ -149,19 +149,26 @@ def identify_whole_record(bridge, nominal: dict, record: PassageRecord, passage:
     ids = record.sensor_ids or tuple(f"S{j + 1}" for j in range(prob.target.observed.shape[1]))
     diag = diagnostics(prob.target, theta.mean(axis=0), theta[pick], ids, options.fit_misfit,
                        options.fail_misfit)
-    values = space.report_values(theta)
-    road = None
+    values, road = space.report_values(theta), None
     if passage.road_errors is not None:
-        spread = road_spread(prob.target, passage.road, passage.road_errors, out.cloud.z, eta,
-                             rng)
-        widened = space.report_values(priors.to_natural(spread.z))
-        road = {"std_given_road": values.std(axis=0), "road_passages": spread.passages,
-                "survey_error_note": survey_error_sentence(
-                    values.std(axis=0), widened.std(axis=0), space.reported,
-                    spread.shifts.shape[0])}
-        values = widened
+        # the cloud's own exponent: below 0.95 the sampler resumed to eta, else it stayed at 1
+        values, road = _carry_survey_error(prob, passage, out.cloud.z, values,
+                                           eta if eta < 0.95 else 1.0, rng)
     return _result(prob, record, options, out, values, theta.mean(axis=0), diag, ids, seed,
                    time.perf_counter() - t_start, eta, road)
+
+
+def _carry_survey_error(prob: RecordProblem, passage: Passage, z: np.ndarray,
+                        values: np.ndarray, exponent: float, rng):
+    """(values (n, n_r) of the widened cloud, what the report and JSON say of it): the
+    survey's error carried into the posterior (:mod:`.road_uncertainty`)."""
+    space = prob.space
+    spread = road_spread(prob.target, passage.road, passage.road_errors, z, exponent, rng)
+    widened = space.report_values(space.priors.to_natural(spread.z))
+    note = survey_error_sentence(values, widened, space.reported, spread.shifts.shape[0],
+                                 spread.outside)
+    return widened, {"std_given_road": values.std(axis=0), "road_passages": spread.passages,
+                     "survey_error_note": note, "road_outside_fraction": spread.outside}
 
 
 def _prior_summary(space: ParameterSpace, rng) -> tuple[np.ndarray, ...]:

@@ -31,12 +31,16 @@ level is the fitted N), P on the road interpolated from them.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import optimize, signal
 from scipy.special import digamma
 
 from fe_update.vbi.profile import ISO8608_CLASSES, ISO8608_N0, iso8608_gd_n0
+
+if TYPE_CHECKING:
+    from fe_update.workbook import Profile
 
 #: fewest survey points for the spectral fit (fewer: the survey is used unfiltered)
 MIN_POINTS = 128
@@ -172,7 +176,7 @@ class RoadEstimate:
     fits: tuple[SurveyFit, ...]
     contact_length_m: float
     reason: str = ""
-    survey: object = None
+    survey: Profile | None = None
     interpolation: str = "cubic"
     column_fits: dict | None = None
 
@@ -190,10 +194,12 @@ class RoadEstimate:
     def error_draws(self, n_draws: int, rng: np.random.Generator) -> np.ndarray | None:
         """(n_draws, 2, n_x) m: draws of the road's error r - estimate on the grid, left and
         right track (None without a Wiener estimate). Each surveyed column's error is drawn
-        at the survey points with :meth:`SurveyFit.error_psd`, independently of the others
-        (each track is surveyed, and fitted, on its own), then interpolated and put under the
-        tyre patch as the estimate was: the conditional law of the road given the survey,
-        about its mean (a Gaussian road)."""
+        at the survey points with :meth:`SurveyFit.error_psd`, independently of the others,
+        then interpolated and put under the tyre patch as the estimate was: the conditional
+        law of the road given the survey, about its mean (a Gaussian road). Independent:
+        the survey's noise is each track's own; the other part, (1 - H) r, carries the
+        tracks' coherence, but only at short waves where H < 1 and the tracks' roughness is
+        least coherent."""
         from dataclasses import replace
 
         from fe_update.vbi.profile import survey_tracks

@@ -211,6 +211,10 @@ def _range(x: np.ndarray) -> str:
     return lo if lo == hi else f"{lo}-{hi}"
 
 
+#: central-difference step of the likelihood's gradients, in posterior std
+SCORE_STEP_STD = 0.2
+
+
 def learning_rate(target: RecordTarget, z_mean: np.ndarray, cov: np.ndarray) -> float:
     """Magnitude adjustment of a misspecified likelihood (Pauli, Racugno & Ventura 2011;
     Ribatet, Cooley & Davison 2012): ``eta = p / tr(H^-1 J)`` with H the likelihood's
@@ -223,7 +227,7 @@ def learning_rate(target: RecordTarget, z_mean: np.ndarray, cov: np.ndarray) -> 
     gives E[J] = H, eta ~ 1; a discrepancy that the parameters partly absorb makes the bands
     disagree on the score (J > H) and eta < 1. Returns eta in [0.02, 1]."""
     p = z_mean.size
-    step = 0.2 * np.sqrt(np.diag(cov))
+    step = SCORE_STEP_STD * np.sqrt(np.diag(cov))
     zs = np.vstack([z_mean + np.diag(step), z_mean - np.diag(step)])
     ll = target.band_log_lik(target.evaluate(zs))  # (2 p, B)
     if not np.all(np.isfinite(ll)):

@@ -145,8 +145,8 @@ def road_errors(estimate, options: IdentifyOptions, seed: int | None):
     if options.survey_error == "ignore":
         return None, ("Survey error: not carried into the posterior (--survey-error ignore); "
                       "the intervals are conditional on the road estimate.")
-    draws = estimate.error_draws(ROAD_DRAWS, np.random.default_rng([seed or 0,
-                                                                    ROAD_ERROR_STREAM]))
+    stream = None if seed is None else [seed, ROAD_ERROR_STREAM]
+    draws = estimate.error_draws(ROAD_DRAWS, np.random.default_rng(stream))
     if draws is None:
         return None, ("Survey error: not carried into the posterior (no spectral fit of the "
                       "survey); the intervals are conditional on the road as surveyed.")

@@ -118,8 +118,8 @@ def test_enough_independent_cases():
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="issue 11 not fully met: measured over 20 runs, sprung "
-                   "masses 40/40 within 3 % (max 2.7 %), suspensions 39/40 within 10 % (max "
-                   "15.3 %), dampers 38/40 within 20 % (max 22.6 %)")
+                   "masses 40/40 within 3 % (max 2.7 %), suspensions 37/40 within 10 % (max "
+                   "15.3 %), dampers 38/40 within 20 % (max 22.7 %)")
 def test_model1_errors_within_the_issue_limits(identified):
     """Sprung masses within 3 %, suspension stiffnesses within 10 %, dampers within 20 %,
     in every Model-1 run."""
@@ -131,9 +131,11 @@ def test_model1_errors_within_the_issue_limits(identified):
 def test_estimates_within_three_std(identified):
     """|mean - truth| <= 3 posterior std for every parameter in every case: every reported
     parameter with a truth (sprung, unsprung and axle masses, suspensions, dampers, tyres;
-    232 pairs over the 24 runs; measured max 2.8 std, 2.4 for the 136 with accuracy limits).
+    232 pairs over the 24 runs; measured max 2.9 std, 2.4 for the 136 with accuracy limits).
     The survey's error carried into the posterior (road_uncertainty) made it so: given the
-    road estimate, 133 of the 136 were within 3 std (max 3.4)."""
+    road estimate, 133 of the 136 were within 3 std (max 3.4). A calibrated posterior would
+    put 0.6 of 232 pairs beyond 3 std on average; these intervals are slightly wide
+    (coverage 97.5 %), so a change of the sampler's path can still move one across."""
     z = np.array([abs(r["z"]) for r in identified])
     assert len(z) == 20 * 10 + 4 * 8
     assert z.max() <= 3.0, sorted(z)[-5:]
@@ -153,7 +155,7 @@ def test_interval_coverage(identified):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="issue 11 not met for Model-3: measured 13 of 16 corner "
-                   "stiffnesses within 10 % (max 12.4 %), every one within 3 std")
+                   "stiffnesses within 10 % (max 13.0 %), every one within 3 std")
 def test_model3_suspension_stiffnesses_within_10pct(identified):
     """Model-3: the four corner suspension stiffnesses within 10 % in every run. (With
     another SMC seed for every run: 14 of 16, max 11.3 %; the learning rate is at its floor
@@ -168,10 +170,10 @@ def test_model3_suspension_stiffnesses_within_10pct(identified):
 def test_measured_bridge_damping_guards_its_dampers(identified_measured):
     """With ``bridge_damping = 'measured'`` (a Rayleigh law fitted to each workbook's modes
     sheet, whose ratios carry a 20 % OMA scatter about the true bridge's damping), measured:
-    the Model-1 dampers 40/40 within 20 % (max 18.2 %; with the model file's ratio 38/40,
-    max 22.6 %), the sprung masses 40/40 within 3 % (max 2.5 %), the Model-3 corners 15/16
+    the Model-1 dampers 40/40 within 20 % (max 17.8 %; with the model file's ratio 38/40,
+    max 22.7 %), the sprung masses 40/40 within 3 % (max 2.5 %), the Model-3 corners 15/16
     within 10 % (max 10.1 %; by default 13/16), and every pair within 3 std (max 2.4). The
-    suspensions are not better: 35/40 within 10 % (max 15.2 %). Issue 11's limits are the
+    suspensions are not better: 35/40 within 10 % (max 14.8 %). Issue 11's limits are the
     default's (strict xfail) tests; this guards the measured state: the sprung masses within
     3 %, at most one damper beyond 20 % and none beyond 25 %, at most one corner beyond 10 %
     and none beyond 15 %, and every pair within 3 std."""

@@ -34,7 +34,8 @@ def test_stationary_draws_have_the_asked_spectrum():
     f, p = signal.welch(draws, fs=1 / STEP, nperseg=256, axis=1)
     band = (f >= 0.1) & (f <= 4.0)
     assert np.allclose(p.mean(axis=0)[band], CLASS_B.error_psd(f[band]), rtol=0.1)
-    white = survey.stationary_draws(lambda n: np.full_like(n, CLASS_B.noise_m3), 1000, STEP, 50, rng)
+    white = survey.stationary_draws(lambda n: np.full_like(n, CLASS_B.noise_m3), 1000, STEP,
+                                    50, rng)
     assert white.std() == pytest.approx(SIGMA, rel=0.02)
 
 
@@ -89,7 +90,8 @@ def test_a_centreline_survey_gives_both_wheels_the_same_error(acceptance_estimat
     their errors are the same draw; a survey the Wiener estimate refused gives no draws."""
     profile, est = acceptance_estimate
     centre = replace(profile, left_mm=None, right_mm=None)
-    d = survey.road_estimate(centre, est.x_m, "cubic", 0.25).error_draws(4, np.random.default_rng(1))
+    d = survey.road_estimate(centre, est.x_m, "cubic", 0.25).error_draws(
+        4, np.random.default_rng(1))
     assert np.array_equal(d[:, 0], d[:, 1]) and np.std(d) > 0
     assert survey.road_estimate(profile, est.x_m, "cubic", 0.25, wiener=False).error_draws(
         4, np.random.default_rng(1)) is None
@@ -118,39 +120,82 @@ class LinearTarget:
         return -0.5 * np.sum(r * r, axis=(1, 2))
 
 
-@pytest.mark.parametrize("eta", [1.0, 0.4])
-def test_road_spread_matches_the_linear_gaussian_closed_form(eta):
-    """Reference: the closed form of a linear-Gaussian model with a Gaussian input error,
-    ``y = A theta + G (r_hat + e)``, flat prior: given r_hat the (power) posterior is
-    N(theta_hat, (A'A)^-1 / eta); a road error e moves its mean by M e, M = (A'A)^-1 A' G,
-    so under draws e_k the shifts are -M e_k and the road's covariance M (E'E / K) M' (at any
-    learning rate; the Newton steps use the cloud's covariance, here 40 000 draws of the
-    exact one), and the widened cloud's covariance is the sum of the two (within 3 %); its
-    mean stays."""
-    rng = np.random.default_rng(2)
+def _linear_case(rng, prior_std=None, upper=1e3):
+    """A LinearTarget of 3 parameters with 32 road-error draws; priors flat on [-1e3, upper]
+    or normal N(0, prior_std^2) there."""
     n, p, n_x = 120, 3, 40
     a = rng.standard_normal((n, p))
     g = 0.3 * rng.standard_normal((n, 2 * n_x))
     road = RoadProfile(np.linspace(0.0, 10.0, n_x), np.zeros((1, 2, n_x)))
     errors = rng.standard_normal((32, 2, n_x))
-    priors = PriorSet(parameters=tuple(ParameterPrior(name=f"t{i}", lower=-1e3, upper=1e3)
-                                       for i in range(p)))
-    target = LinearTarget(a, g, rng.standard_normal((n, 1)), priors)
-    ata_inv = np.linalg.inv(a.T @ a)
-    theta_hat = ata_inv @ a.T @ target.observed[:, 0]
-    cov = ata_inv / eta
-    z = rng.multivariate_normal(theta_hat, cov, size=40_000)
+    normal = {} if prior_std is None else {"scale": "normal", "mean": 0.0, "std": prior_std}
+    priors = PriorSet(parameters=tuple(
+        ParameterPrior(name=f"t{i}", lower=-1e3, upper=upper, **normal) for i in range(p)))
+    return LinearTarget(a, g, rng.standard_normal((n, 1)), priors), road, errors
+
+
+@pytest.mark.parametrize("eta", [1.0, 0.4])
+@pytest.mark.parametrize("prior_std", [None, 0.05])
+def test_road_spread_matches_the_linear_gaussian_closed_form(eta, prior_std):
+    """Reference: the closed form of a linear-Gaussian model with a Gaussian input error,
+    ``y = A theta + G (r_hat + e)``, prior flat or N(0, s^2 I) (precision P0): given r_hat
+    the power posterior is N(m, C), C = (eta A'A + P0)^-1; a road error e moves its mean by
+    -M e, M = C eta A' G, so under draws e_k the road's covariance is M (E'E / K) M' (the
+    Newton steps use the cloud's covariance, here 40 000 draws of the exact one), and the
+    widened cloud's covariance is C plus it (within 3 %), its mean m."""
+    rng = np.random.default_rng(2)
+    target, road, errors = _linear_case(rng, prior_std)
+    a, g, p = target.a, target.g, target.a.shape[1]
+    p0 = np.zeros((p, p)) if prior_std is None else np.eye(p) / prior_std**2
+    cov = np.linalg.inv(eta * a.T @ a + p0)
+    mean = cov @ (eta * a.T @ target.observed[:, 0])
+    z = rng.multivariate_normal(mean, cov, size=40_000)
     spread = road_spread(target, road, errors, z, eta, np.random.default_rng(4))
-    m = ata_inv @ a.T @ g
+    m = cov @ (eta * a.T @ g)
     e = errors.reshape(32, -1)
-    ref = m @ (e.T @ e / 32) @ m.T
     # two chord-Newton steps with the cloud's sample covariance: exact to (1 % sampling)^2
     assert np.allclose(spread.shifts, -(m @ e.T).T, rtol=1e-3,
                        atol=1e-3 * np.abs(m @ e.T).max())
+    ref = m @ (e.T @ e / 32) @ m.T
     assert np.allclose(spread.covariance, ref, rtol=0.05, atol=0.02 * np.abs(ref).max())
     widened = np.cov(spread.z, rowvar=False)
     assert np.allclose(widened, cov + ref, rtol=0.03, atol=0.03 * np.abs(cov + ref).max())
-    assert np.allclose(spread.z.mean(axis=0), z.mean(axis=0), atol=1e-9)
+    assert np.allclose(spread.z.mean(axis=0), mean, atol=0.02 * np.sqrt(np.diag(cov + ref)))
+    assert spread.outside == 0.0
+
+
+def test_the_widened_cloud_is_cut_to_the_priors_bounds():
+    """Reference: the truncated normal (scipy.stats.truncnorm). With a flat prior bounded
+    above, the posterior marginalised over the road's error is N(m, C + C_e) cut at the
+    bound; the first parameter's bound sits 3 std above its mean given the road (the cloud
+    barely touches it) and 1.2 std of the widened spread. The widened cloud's mean and
+    std of that parameter match the truncated normal's within 2 %, every draw is inside,
+    and the fraction left out is the normal's mass beyond the bound."""
+    from scipy.stats import norm, truncnorm
+
+    rng = np.random.default_rng(8)
+    target, road, errors = _linear_case(rng)
+    a, g = target.a, target.g
+    cov = np.linalg.inv(a.T @ a)
+    mean = cov @ (a.T @ target.observed[:, 0])
+    m = cov @ a.T @ g
+    e = errors.reshape(32, -1)
+    total = np.sqrt(cov[0, 0] + (m @ (e.T @ e / 32) @ m.T)[0, 0])
+    bound = mean[0] + 3.0 * np.sqrt(cov[0, 0])
+    upper = np.full(3, 1e3)
+    upper[0] = bound
+    priors = PriorSet(parameters=tuple(
+        ParameterPrior(name=f"t{i}", lower=-1e3, upper=float(upper[i])) for i in range(3)))
+    target = LinearTarget(a, g, target.observed, priors)
+    z = rng.multivariate_normal(mean, cov, size=200_000)
+    z = z[z[:, 0] <= bound][:40_000]
+    spread = road_spread(target, road, errors, z, 1.0, np.random.default_rng(5))
+    ref = truncnorm((-1e3 - mean[0]) / total, (bound - mean[0]) / total, loc=mean[0],
+                    scale=total)
+    assert np.all(spread.z[:, 0] <= bound)
+    assert spread.z[:, 0].mean() == pytest.approx(ref.mean(), abs=0.02 * total)
+    assert spread.z[:, 0].std() == pytest.approx(ref.std(), rel=0.02)
+    assert spread.outside == pytest.approx(norm.sf((bound - mean[0]) / total), abs=0.01)
 
 
 #: the multiple-imputation check: an acceptance case, its run, and the imputations
@@ -184,7 +229,7 @@ def _identify_on(k: int, survey_error: str = "ignore"):
                                        IdentifyOptions(survey_error=survey_error), seed=MI_RUN)
     finally:
         wr.surveyed_road = surveyed
-    return res.names, res.mean, res.std
+    return res.names, res.mean, res.std, res.parameters_json()
 
 
 @pytest.mark.slow
@@ -196,15 +241,36 @@ def test_the_carried_error_matches_multiple_imputation():
     the road's error. The default's std (the error carried in to first order) is within
     0.7-1.4 x its root for every parameter (measured: 0.79-1.23 on seed 3's run R4, where
     the error widens the conditional std by up to 2.8 x); the conditional std alone is
-    below 0.7 x for some."""
+    below 0.7 x for some. The JSON gives both stds."""
     from joblib import Parallel, delayed
 
     runs = Parallel(n_jobs=2)(delayed(_identify_on)(k) for k in range(MI_DRAWS))
-    names, _, std = _identify_on(-1, "propagate")
-    _, _, given = _identify_on(-1, "ignore")
+    names, _, std, doc = _identify_on(-1, "propagate")
+    _, _, given, _ = _identify_on(-1, "ignore")
+    # the same sampler path (the road's draws have their own stream): the JSON's
+    # std_given_road is the ignoring run's std
+    assert np.allclose([doc[n]["std_given_road"] for n in names], given, rtol=1e-12)
     means = np.array([r[1] for r in runs])
     within = np.mean(np.array([r[2] for r in runs]) ** 2, axis=0)
     total = np.sqrt(within + (1 + 1 / MI_DRAWS) * means.var(axis=0, ddof=1))
     ratio = std / total
     assert np.all((ratio > 0.7) & (ratio < 1.4)), dict(zip(names, np.round(ratio, 2)))
     assert np.min(given / total) < 0.7
+
+
+def test_the_report_says_how_much_the_survey_error_widened_and_moved():
+    """survey_error_sentence: the std factors' range and the largest, from clouds whose
+    spreads are known (1 and 2 x); the bounds clause only when draws were left out; the
+    fallback when no draw could be simulated."""
+    from fe_update.identify.road_uncertainty import survey_error_sentence
+
+    rng = np.random.default_rng(0)
+    given = rng.standard_normal((4000, 2))
+    widened = given * np.array([1.0, 2.0]) + np.array([0.0, 0.5])
+    reported = (("front_tyre_N_m", "identified"), ("rear_tyre_N_m", "identified"))
+    text = survey_error_sentence(given, widened, reported, 32)
+    assert "32 draws" in text and "by 1.00-2.00 x (most: rear_tyre_N_m)" in text
+    assert "bounds" not in text
+    cut = survey_error_sentence(given, widened, reported, 32, outside=0.12)
+    assert "12 % of the widened cloud" in cut and "rear_tyre_N_m by 0.25 std" in cut
+    assert "not carried" in survey_error_sentence(given, widened, reported, 0)
