@@ -130,7 +130,8 @@ def identification_summary(results, failures=()) -> dict:
     """``{"runs": [...]}``: per identified run ``{"run", "vehicle_model", "parameters",
     "status": "identified", "fit": {...}}``, per failed run ``{"run", "status": "failed",
     "reason", "misfit_ratio"}``, in the workbook's order of runs as given."""
-    runs = [{**r.to_json(), "status": "identified", "fit": r.fit_json()} for r in results]
+    runs = [{**r.to_json(), "status": "identified", "fit": r.fit_json(), **r.road_json()}
+            for r in results]
     return {"runs": runs + [f.to_json() for f in failures],
             "failed": [f.run_id for f in failures]}
 

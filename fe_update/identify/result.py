@@ -70,16 +70,18 @@ class IdentificationResult:
     extra: dict = field(default_factory=dict)
 
     def parameters_json(self) -> dict:
-        """``{NAME: {"mean", "std", "ci95": [lo, hi]}}`` in natural units, with
-        ``std_given_road`` (the std before the survey's error was carried in) when it was."""
+        """``{NAME: {"mean", "std", "ci95": [lo, hi]}}`` in natural units."""
+        return {n: {"mean": float(self.mean[i]), "std": float(self.std[i]),
+                    "ci95": [float(self.ci95[0, i]), float(self.ci95[1, i])]}
+                for i, n in enumerate(self.names)}
+
+    def road_json(self) -> dict:
+        """``{"std_given_road": {NAME: std}}``, each parameter's std before the survey's error
+        was carried into the posterior, when it was (:mod:`.road_uncertainty`); else {}."""
         given = self.extra.get("std_given_road")
-        out = {n: {"mean": float(self.mean[i]), "std": float(self.std[i]),
-                   "ci95": [float(self.ci95[0, i]), float(self.ci95[1, i])]}
-               for i, n in enumerate(self.names)}
-        if given is not None:
-            for i, n in enumerate(self.names):
-                out[n]["std_given_road"] = float(given[i])
-        return out
+        if given is None:
+            return {}
+        return {"std_given_road": {n: float(given[i]) for i, n in enumerate(self.names)}}
 
     def to_json(self) -> dict:
         """The CLI's ``--json`` document."""

@@ -299,7 +299,7 @@ def write_report(res: IdentificationResult, folder: Path, truth: dict | None = N
     doc = {**res.to_json(), "method": res.method}
     if res.diagnostics is not None:
         doc.update(fit=res.fit_json(), choices=list(res.choices),
-                   learning_rate=res.extra.get("learning_rate"))
+                   learning_rate=res.extra.get("learning_rate"), **res.road_json())
     kit.write_text(folder / "identification.json", json.dumps(doc, indent=2))
     return folder
 

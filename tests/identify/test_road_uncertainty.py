@@ -229,7 +229,7 @@ def _identify_on(k: int, survey_error: str = "ignore"):
                                        IdentifyOptions(survey_error=survey_error), seed=MI_RUN)
     finally:
         wr.surveyed_road = surveyed
-    return res.names, res.mean, res.std, res.parameters_json()
+    return res.names, res.mean, res.std, res.road_json()
 
 
 @pytest.mark.slow
@@ -249,7 +249,7 @@ def test_the_carried_error_matches_multiple_imputation():
     _, _, given, _ = _identify_on(-1, "ignore")
     # the same sampler path (the road's draws have their own stream): the JSON's
     # std_given_road is the ignoring run's std
-    assert np.allclose([doc[n]["std_given_road"] for n in names], given, rtol=1e-12)
+    assert np.allclose([doc["std_given_road"][n] for n in names], given, rtol=1e-12)
     means = np.array([r[1] for r in runs])
     within = np.mean(np.array([r[2] for r in runs]) ** 2, axis=0)
     total = np.sqrt(within + (1 + 1 / MI_DRAWS) * means.var(axis=0, ddof=1))

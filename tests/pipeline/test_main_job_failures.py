@@ -62,3 +62,7 @@ def test_a_run_that_cannot_be_identified_is_reported_and_the_rest_written(tmp_pa
     # --bridge-damping measured: R1's bridge had the law of the modes the updating used
     r1 = (out / "identification" / "R1" / "report.html").read_text()
     assert "Bridge damping: a Rayleigh law fitted to the damping of the" in r1
+    # the survey's error carried in: said in the report, both stds in the summary
+    assert "Survey error: the road estimate" in r1 and "Murphy &amp; Topel" in r1
+    identified = next(r for r in summary["runs"] if r["run"] == "R1")
+    assert set(identified["std_given_road"]) == set(identified["parameters"])

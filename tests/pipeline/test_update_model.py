@@ -180,7 +180,7 @@ def test_identification_runs_after_updating(whole_job):
 
 
 @pytest.mark.xfail(strict=True, reason="issue 11 not met here: measured R4 front suspension "
-                   "+12.9 % after updating (R2's suspensions -9.9 % and +10.0 %)")
+                   "+11.6 % after updating (R2's suspensions -10.9 % and +10.1 %)")
 def test_identified_suspensions_after_updating(whole_job):
     """Issue 11's limits on every run: suspension stiffnesses within 10 %, dampers within 20 %
     of the truth file's."""
