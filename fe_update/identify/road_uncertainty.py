@@ -48,7 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fe_update.identify.whole_record import SCORE_STEP_STD, prior_curvature
+from fe_update.identify.whole_record import SCORE_STEP_STD, band_scores, prior_curvature
 from fe_update.vbi.profile import RoadProfile
 
 #: draws of the road's error (the Monte Carlo error of C_e's std is ~ 1 / sqrt(2 K) = 12 %)
@@ -83,19 +83,16 @@ def score_under_roads(target, road: RoadProfile, errors: np.ndarray, centres: np
                       step: np.ndarray) -> np.ndarray:
     """(K, p) gradients of log L by central differences of steps (p,): under road plus
     errors[k] (errors (K, 2, n_x) m on the road's grid; a zero error is the road itself) at
-    centres[k] (centres (K, p) internal coordinates). ``target`` is the record's
+    centres[k] (centres (K, p) internal coordinates), ROADS_PER_PASS roads per batched
+    pass. ``target`` is the record's
     :class:`~fe_update.identify.whole_record.RecordTarget`."""
-    p = step.size
     out = []
     for i in range(0, errors.shape[0], ROADS_PER_PASS):
         chunk = road.elevation_m[0][None] + errors[i:i + ROADS_PER_PASS]
-        k = chunk.shape[0]
-        z = centres[i:i + k, None, :] + np.concatenate([np.diag(step), -np.diag(step)])[None]
-        batch = RoadProfile(road.x_m, np.repeat(chunk, 2 * p, axis=0))
-        pred = target.forward.on_roads(batch)(target.priors.to_natural(z.reshape(-1, p)))
-        ll = target.log_lik(target.band_energy(target.observed[None] - pred))
-        ll = ll.reshape(k, 2 * p)
-        out.append((ll[:, :p] - ll[:, p:]) / (2.0 * step))
+        batch = RoadProfile(road.x_m, np.repeat(chunk, 2 * step.size, axis=0))
+        scores = band_scores(target, centres[i:i + chunk.shape[0]], step,
+                             target.forward.on_roads(batch))
+        out.append(scores.sum(axis=1))
     return np.concatenate(out)
 
 

@@ -215,6 +215,21 @@ def _range(x: np.ndarray) -> str:
 SCORE_STEP_STD = 0.2
 
 
+def band_scores(target: RecordTarget, centres: np.ndarray, step: np.ndarray,
+                forward=None) -> np.ndarray:
+    """(k, n_bands, p) gradients of each band's log-likelihood at centres (k, p) internal
+    coordinates, by central differences of steps (p,), in one batched pass of 2 p k
+    parameter sets (``forward``: the target's, or one that pairs each set with a road of
+    its own, :meth:`~fe_update.identify.forward.RecordForward.on_roads`); non-finite where
+    a band's likelihood is."""
+    k, p = centres.shape
+    z = centres[:, None, :] + np.concatenate([np.diag(step), -np.diag(step)])[None]
+    pred = (forward or target.forward)(target.priors.to_natural(z.reshape(-1, p)))
+    ll = target.band_log_lik(target.band_energy(target.observed[None] - pred))
+    ll = ll.reshape(k, 2 * p, -1)
+    return np.swapaxes((ll[:, :p] - ll[:, p:]) / (2.0 * step[:, None]), 1, 2)
+
+
 def learning_rate(target: RecordTarget, z_mean: np.ndarray, cov: np.ndarray) -> float:
     """Magnitude adjustment of a misspecified likelihood (Pauli, Racugno & Ventura 2011;
     Ribatet, Cooley & Davison 2012): ``eta = p / tr(H^-1 J)`` with H the likelihood's
@@ -228,11 +243,9 @@ def learning_rate(target: RecordTarget, z_mean: np.ndarray, cov: np.ndarray) -> 
     disagree on the score (J > H) and eta < 1. Returns eta in [0.02, 1]."""
     p = z_mean.size
     step = SCORE_STEP_STD * np.sqrt(np.diag(cov))
-    zs = np.vstack([z_mean + np.diag(step), z_mean - np.diag(step)])
-    ll = target.band_log_lik(target.evaluate(zs))  # (2 p, B)
-    if not np.all(np.isfinite(ll)):
+    g = band_scores(target, z_mean[None], step)[0]  # (B, p)
+    if not np.all(np.isfinite(g)):
         return 1.0
-    g = ((ll[:p] - ll[p:]) / (2 * step[:, None])).T  # (B, p)
     n_b = g.shape[0]
     d = g - g.mean(axis=0)
     J = n_b / max(n_b - 1, 1) * d.T @ d

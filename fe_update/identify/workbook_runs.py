@@ -22,6 +22,7 @@ from fe_update.identify.identification import (
 )
 from fe_update.identify.measurement import MeasurementOptions
 from fe_update.identify.passage import nominal_rate_hz
+from fe_update.identify.road_uncertainty import ROAD_DRAWS
 from fe_update.identify.vehicle_params import nominal_vehicle
 
 #: chainage grid of the road under the wheels (m): spacing and run-out beyond the deck ends
@@ -138,8 +139,6 @@ ROAD_ERROR_STREAM = 8608
 def road_errors(estimate, options: IdentifyOptions, seed: int | None):
     """(draws (K, 2, n_x) m or None, the report's sentence or None) of the survey's error
     that the default method carries into the posterior (:mod:`.road_uncertainty`)."""
-    from fe_update.identify.road_uncertainty import ROAD_DRAWS
-
     if estimate is None or options.method != "smc":
         return None, None
     if options.survey_error == "ignore":

@@ -116,8 +116,9 @@ class LinearTarget:
     def band_energy(self, r):
         return r
 
-    def log_lik(self, r):
-        return -0.5 * np.sum(r * r, axis=(1, 2))
+    def band_log_lik(self, r):
+        """One band: the whole record's Gaussian log-likelihood (b, 1)."""
+        return -0.5 * np.sum(r * r, axis=(1, 2))[:, None]
 
 
 def _linear_case(rng, prior_std=None, upper=1e3):
