@@ -165,20 +165,25 @@ def filtered_track(z_m: np.ndarray, step_m: float, fit: SurveyFit | None,
 @dataclass(frozen=True)
 class RoadEstimate:
     """The two wheel tracks the wheels see, left_m and right_m (n_x,) m on the grid x_m, and
-    how they were made: ``fits`` (SurveyFit per surveyed track, empty when no Wiener filter),
-    ``contact_length_m`` and ``reason`` (why no Wiener filter, or ""); ``survey`` (the
-    workbook Profile), ``interpolation`` and ``column_fits`` (profile column -> SurveyFit)
-    let :meth:`error_draws` draw what the estimate leaves out."""
+    how they were made: ``column_fits`` (profile column -> SurveyFit, empty when no Wiener
+    filter), ``contact_length_m``, ``reason`` (why no Wiener filter, or ""), and the
+    ``survey`` (the workbook Profile) and ``interpolation`` from which :meth:`error_draws`
+    draws what the estimate leaves out."""
 
     x_m: np.ndarray
     left_m: np.ndarray
     right_m: np.ndarray
-    fits: tuple[SurveyFit, ...]
+    column_fits: dict
     contact_length_m: float
     reason: str = ""
     survey: Profile | None = None
     interpolation: str = "cubic"
-    column_fits: dict | None = None
+
+    @property
+    def fits(self) -> tuple[SurveyFit, ...]:
+        """The wheel tracks' fits, or the centreline's when the survey has no tracks."""
+        tracks = tuple(self.column_fits[k] for k in _TRACKS if k in self.column_fits)
+        return tracks or tuple(self.column_fits.values())
 
     def sentence(self) -> str:
         patch = (f"under a raised-cosine tyre patch of {self.contact_length_m:g} m"
@@ -281,6 +286,5 @@ def road_estimate(profile, x_m: np.ndarray, interpolation: str, contact_length_m
     left, right = survey_tracks(estimate, x, interpolation)
     dx = float(x[1] - x[0])
     tracks = [filtered_track(t, dx, None, contact_length_m) for t in (left, right)]
-    shown = tuple(fits[k] for k in _TRACKS if k in fits) or tuple(fits.values())
-    return RoadEstimate(x, tracks[0], tracks[1], shown, contact_length_m, reason, profile,
-                        interpolation, fits)
+    return RoadEstimate(x, tracks[0], tracks[1], fits, contact_length_m, reason, profile,
+                        interpolation)
