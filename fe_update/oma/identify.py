@@ -17,8 +17,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pyoma2.algorithms import FDD, SSI
-from pyoma2.setup.single import SingleSetup
 
 from fe_update.budget import require
 from fe_update.errors import InputError
@@ -252,6 +250,8 @@ def identify_modes(
 def _decimated_setup(data, fs, f_lo, f_hi, max_order, block_rows):
     """The pyOMA2 setup of the demeaned record decimated to about OVERSAMPLING x the band's
     top, its Hankel block rows and the model order they allow."""
+    from pyoma2.setup.single import SingleSetup  # here: pyOMA2 takes 0.7 s to import
+
     setup = SingleSetup(data - data.mean(axis=0), fs=fs)
     with quiet_pyoma():
         for q in _decimation_factors(fs, f_hi):
@@ -271,6 +271,8 @@ def _decimated_setup(data, fs, f_lo, f_hi, max_order, block_rows):
 def _run_ssi_and_fdd(setup, br: int, max_order: int, order_step: int) -> None:
     """Covariance-driven SSI over the orders (no pyOMA2 hard criteria: the selection is
     ours) and FDD with ~30 half-overlapping segments."""
+    from pyoma2.algorithms import FDD, SSI
+
     ssi = SSI(
         name="SSIcov",
         method="cov",

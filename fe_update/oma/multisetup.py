@@ -13,8 +13,6 @@ is pyOMA2's: the references, then each setup's roving sensors in setup order.
 from __future__ import annotations
 
 import numpy as np
-from pyoma2.algorithms import SSI_MS
-from pyoma2.setup.multi import MultiSetup_PreGER
 
 from fe_update.errors import InputError
 from fe_update.oma.guided import GuideSettings, recover_guided_modes
@@ -77,6 +75,9 @@ def identify_multisetup(setups, *, guide_frequencies_hz=None, guide_shapes=None,
     guide = None if guide_frequencies_hz is None else np.atleast_1d(
         np.asarray(guide_frequencies_hz, float))
     f_lo, f_hi = _band(None, guide, fs)
+    from pyoma2.algorithms import SSI_MS  # here: pyOMA2 takes 0.7 s to import
+    from pyoma2.setup.multi import MultiSetup_PreGER
+
     ms = MultiSetup_PreGER(fs=fs, ref_ind=ref_ind, datasets=data)
     with quiet_pyoma():
         for q in _decimation_factors(fs, f_hi):

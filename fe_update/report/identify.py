@@ -74,14 +74,15 @@ def _plot_progressive(res: IdentificationResult) -> plt.Figure:
     p = len(res.names)
     ncol = 2 if p > 1 else 1
     nrow = int(np.ceil(p / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(6 * ncol, 2.6 * nrow), squeeze=False)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(6 * ncol, 2.4 * nrow + 0.4),
+                             squeeze=False, sharex=True)
+    x = _history_x(res)
     for i, ax in enumerate(axes.flat):
         if i >= p:
             ax.axis("off")
             continue
         q = numbers.quantity_of(res.names[i]) or numbers.RATIO
         m, s = q.scale * res.history_mean[:, i], q.scale * res.history_std[:, i]
-        x = _history_x(res)
         ax.fill_between(x, m - 2 * s, m + 2 * s, color="C0", alpha=0.25,
                         label="mean ± 2 std")
         ax.plot(x, m, color="C0", label="posterior mean (filter)" if res.history_x is None
@@ -89,9 +90,13 @@ def _plot_progressive(res: IdentificationResult) -> plt.Figure:
         if res.history_x is not None:
             ax.set_xscale("log")
         title = numbers.header(f"{vehicle_parameter_name(res.names[i])} {res.aliases[i]}", q)
-        kit.finish_axes(ax, res.history_label, title=title, title_size=9)
+        bottom = i + ncol >= p  # the lowest panel of its column carries the shared axis
+        kit.finish_axes(ax, res.history_label if bottom else None, title=title,
+                        title_size=9)
+        if bottom:
+            ax.xaxis.set_tick_params(labelbottom=True)
     axes.flat[0].legend(fontsize=7)
-    fig.tight_layout()
+    kit.panel_margins(fig, bottom=0.6)
     return fig
 
 
@@ -127,7 +132,7 @@ def _plot_forces(res: IdentificationResult) -> plt.Figure:
 
 def _plot_acc(res: IdentificationResult) -> plt.Figure:
     s = len(res.sensor_ids)
-    fig, axes = plt.subplots(s, 1, figsize=(7, 2.4 * s), squeeze=False)
+    fig, axes = plt.subplots(s, 1, figsize=(7, 2.1 * s + 0.4), squeeze=False, sharex=True)
     for j, ax in enumerate(axes[:, 0]):
         d = res.diagnostics
         if d is not None:
@@ -140,7 +145,7 @@ def _plot_acc(res: IdentificationResult) -> plt.Figure:
                         title_size=9)
     axes[-1, 0].set_xlabel(_TIME)
     axes[0, 0].legend(fontsize=7)
-    fig.tight_layout()
+    kit.panel_margins(fig, hspace=0.35)
     return fig
 
 

@@ -102,6 +102,23 @@ def finish_axes(ax, xlabel: str | None = None, ylabel: str | None = None,
         ax.legend(fontsize=legend)
 
 
+def panel_margins(fig: plt.Figure, *, left: float = 0.85, right: float = 0.2,
+                  top: float = 0.35, bottom: float = 0.55, hspace: float = 0.45,
+                  wspace: float = 0.75) -> None:
+    """Fixed margins and gaps in inches for a grid of panels (``subplots_adjust``).
+
+    ``tight_layout`` measures every tick label with a full draw before the real one: on a
+    figure of a dozen panels that is half of its drawing time, and these grids' labels are
+    alike from panel to panel, so margins that fit them are known beforehand."""
+    w, h = fig.get_size_inches()
+    gs = fig.axes[0].get_subplotspec().get_gridspec() if fig.axes else None
+    nrow, ncol = gs.get_geometry() if gs is not None else (1, 1)
+    panel_h = (h - top - bottom - hspace * (nrow - 1)) / nrow
+    panel_w = (w - left - right - wspace * (ncol - 1)) / ncol
+    fig.subplots_adjust(left=left / w, right=1 - right / w, top=1 - top / h,
+                        bottom=bottom / h, hspace=hspace / panel_h, wspace=wspace / panel_w)
+
+
 def _render_job(job) -> bytes:
     make, args, dpi, tight = job
     return figure_png(make(*args), dpi, tight)
