@@ -230,17 +230,33 @@ def band_scores(target: RecordTarget, centres: np.ndarray, step: np.ndarray,
     return np.swapaxes((ll[:, :p] - ll[:, p:]) / (2.0 * step[:, None]), 1, 2)
 
 
+#: directions in which the record holds less than this share of the posterior precision are
+#: left out of the learning rate (:func:`learning_rate`)
+INFORMED_SHARE = 0.2
+
+
 def learning_rate(target: RecordTarget, z_mean: np.ndarray, cov: np.ndarray) -> float:
     """Magnitude adjustment of a misspecified likelihood (Pauli, Racugno & Ventura 2011;
-    Ribatet, Cooley & Davison 2012): ``eta = p / tr(H^-1 J)`` with H the likelihood's
-    curvature and J the variance of its score, both at the posterior mean z_mean (p,).
+    Ribatet, Cooley & Davison 2012): ``eta = k / tr(H^-1 J)`` with H the likelihood's
+    curvature and J the variance of its score, both at the posterior mean z_mean (p,), over
+    the k directions the record informs.
 
     The frequency bands are the independent units: J = B / (B - 1) sum_b (g_b - gbar)
     (g_b - gbar)^T with g_b the gradient of band b's log-likelihood (central differences,
     steps of 0.2 posterior std, one batched pass of 2 p samples); H = cov^-1 minus the prior's
-    curvature (cov (p, p): the posterior covariance in internal coordinates). A correct model
-    gives E[J] = H, eta ~ 1; a discrepancy that the parameters partly absorb makes the bands
-    disagree on the score (J > H) and eta < 1. Returns eta in [0.02, 1]."""
+    curvature P0 (cov (p, p): the posterior covariance in internal coordinates). A correct
+    model gives E[J] = H, eta ~ 1; a discrepancy that the parameters partly absorb makes the
+    bands disagree on the score (J > H) and eta < 1.
+
+    The trace is taken in the posterior's whitened coordinates (cov = L L^T), where
+    L^T H L = I - L^T P0 L has eigenvalues h_i, the share of the posterior precision that
+    the record gives along eigenvector v_i (1: all of it; 0: the prior's alone), and
+    tr(H^-1 J) = sum_i v_i^T (L^T J L) v_i / h_i. Directions with h_i < INFORMED_SHARE are
+    left out (k counts the others): there the posterior is the prior's whatever eta, and
+    h_i, a difference of two nearly equal precisions of which one is estimated from the
+    particles, comes out near 0 or below it, so that inverting it (as the plain
+    p / tr(H^-1 J) does) sends eta to its floor on sampling noise alone (on one of the
+    Model-3 acceptance runs, in three of four SMC seeds). Returns eta in [0.02, 1]."""
     p = z_mean.size
     step = SCORE_STEP_STD * np.sqrt(np.diag(cov))
     g = band_scores(target, z_mean[None], step)[0]  # (B, p)
@@ -249,11 +265,14 @@ def learning_rate(target: RecordTarget, z_mean: np.ndarray, cov: np.ndarray) -> 
     n_b = g.shape[0]
     d = g - g.mean(axis=0)
     J = n_b / max(n_b - 1, 1) * d.T @ d
-    H = np.linalg.inv(cov) - prior_curvature(target.priors, z_mean)
-    w, v = np.linalg.eigh(0.5 * (H + H.T))
-    w = np.maximum(w, 1e-12 * w.max())
-    h_inv = (v / w) @ v.T
-    return float(np.clip(p / np.trace(h_inv @ J), 0.02, 1.0))
+    L = np.linalg.cholesky(cov + 1e-12 * np.trace(cov) / p * np.eye(p))
+    share = np.eye(p) - L.T @ prior_curvature(target.priors, z_mean) @ L
+    h, v = np.linalg.eigh(0.5 * (share + share.T))
+    informed = h >= INFORMED_SHARE
+    if not np.any(informed):
+        return 1.0
+    j = np.einsum("ik,ij,jk->k", v, L.T @ J @ L, v)
+    return float(np.clip(informed.sum() / np.sum(j[informed] / h[informed]), 0.02, 1.0))
 
 
 def prior_curvature(priors, z: np.ndarray) -> np.ndarray:

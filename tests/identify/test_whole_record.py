@@ -157,6 +157,29 @@ def test_learning_rate_is_one_for_a_correct_model_and_below_for_a_wrong_one():
     assert np.mean(np.array(z_adj) < 2.0) >= 0.75 > np.mean(np.array(z_raw) < 2.0)
 
 
+def test_learning_rate_leaves_out_a_direction_only_the_prior_informs():
+    """Reference: the learning rate of the same records with two parameters. A third
+    parameter, on which the prediction does not depend, has a normal prior N(0, 0.2^2), so
+    its posterior is that prior; the posterior's mean and covariance are estimated from 400
+    draws, as the sampler's particles give them, so the record's share of the precision
+    along it comes out near 0, a little above or below. eta must equal the two-parameter
+    value from the same draws within 2 % in all 8 cases (a 10 % band-to-band gain error of the
+    model). The plain p / tr(H^-1 J), which inverted that share, gave eta at its floor of
+    0.02 in 3 of the 8 cases and about 1.4 x too large in the other 5."""
+    for seed in range(8):
+        tg, truth = linear_case(0.1, seed)
+        mean, cov = posterior_moments(tg, truth)
+        c = ParameterPrior(name="c", lower=-5, upper=5, scale="normal", mean=0.0, std=0.2)
+        tg3 = target(tg.observed, tg.forward,
+                     PriorSet(parameters=tg.priors.parameters + (c,)))
+        full = np.zeros((3, 3))
+        full[:2, :2], full[2, 2] = cov, c.std**2
+        x = np.random.default_rng(seed).multivariate_normal(np.r_[mean, 0.0], full, size=400)
+        m, v = x.mean(axis=0), np.cov(x.T)
+        two = learning_rate(tg, m[:2], v[:2, :2])
+        assert learning_rate(tg3, m, v) == pytest.approx(two, rel=0.02), seed
+
+
 def test_diagnostics_fit_verdicts_and_failure():
     """Reference: constructed records. The true parameters of the linear case fit (misfit
     ratio ~ the 5 % noise, verdict 'fits'); a record 20 x larger than the prediction
