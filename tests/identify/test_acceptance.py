@@ -135,7 +135,9 @@ def test_estimates_within_three_std(identified):
     The survey's error carried into the posterior (road_uncertainty) made it so: given the
     road estimate, 133 of the 136 were within 3 std (max 3.4). A calibrated posterior would
     put 0.6 of 232 pairs beyond 3 std on average; these intervals are slightly wide
-    (coverage 97.5 %), so a change of the sampler's path can still move one across."""
+    (coverage 97.5 %), but a change of the sampler's path can still move one across: with
+    another SMC seed for every run, one of the 232 (one without an accuracy limit) was at
+    3.65 std."""
     z = np.array([abs(r["z"]) for r in identified])
     assert len(z) == 20 * 10 + 4 * 8
     assert z.max() <= 3.0, sorted(z)[-5:]
@@ -154,12 +156,13 @@ def test_interval_coverage(identified):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 11 not met for Model-3: measured 13 of 16 corner "
-                   "stiffnesses within 10 % (max 13.0 %), every one within 3 std")
+@pytest.mark.xfail(strict=True, reason="issue 11 not met for Model-3: measured 12 of 16 corner "
+                   "stiffnesses within 10 % (max 20.3 %), every one within 3 std")
 def test_model3_suspension_stiffnesses_within_10pct(identified):
     """Model-3: the four corner suspension stiffnesses within 10 % in every run. (With
-    another SMC seed for every run: 14 of 16, max 11.3 %; the learning rate is at its floor
-    0.02 in 3 of the 4 runs, and every corner is within 1.3 std.)"""
+    another SMC seed for every run: 12 of 16, max 18.0 %. The misses are the left / right
+    splits, the same in both seeds; with the former learning rate, at its floor of 0.02 in 3
+    of the 4 runs, the posteriors were 3 x wider and 13 of 16 came within 10 %.)"""
     rows = [r for r in identified if r["case"] in MODEL3 and r["asserted"]]
     assert len(rows) == 4 * 4
     bad = [r for r in rows if abs(r["error"]) > 0.10]
@@ -172,7 +175,7 @@ def test_measured_bridge_damping_guards_its_dampers(identified_measured):
     sheet, whose ratios carry a 20 % OMA scatter about the true bridge's damping), measured:
     the Model-1 dampers 40/40 within 20 % (max 17.8 %; with the model file's ratio 38/40,
     max 22.7 %), the sprung masses 40/40 within 3 % (max 2.5 %), the Model-3 corners 15/16
-    within 10 % (max 10.1 %; by default 13/16), and every pair within 3 std (max 2.4). The
+    within 10 % (max 11.5 %; by default 12/16), and every pair within 3 std (max 2.4). The
     suspensions are not better: 35/40 within 10 % (max 14.8 %). Issue 11's limits are the
     default's (strict xfail) tests; this guards the measured state: the sprung masses within
     3 %, at most one damper beyond 20 % and none beyond 25 %, at most one corner beyond 10 %
