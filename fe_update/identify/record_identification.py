@@ -224,7 +224,8 @@ def _eta_sentence(eta: float, adjust: bool) -> str:
     return (f"Magnitude adjustment: the frequency bands disagree on the parameters more than "
             f"noise would (a model discrepancy the parameters partly absorb), so the posterior "
             f"is the power posterior with learning rate {eta:.2f} (Pauli et al. 2011): its "
-            f"spread is about {1 / np.sqrt(eta):.1f} x that of the unadjusted one.")
+            f"spread is up to {1 / np.sqrt(eta):.1f} x that of the unadjusted one where the "
+            f"record informs the parameters, less where the weighing holds them.")
 
 
 def _held(space: ParameterSpace) -> dict:

@@ -248,16 +248,8 @@ def learning_rate(target: RecordTarget, z_mean: np.ndarray, cov: np.ndarray) -> 
     model gives E[J] = H, eta ~ 1; a discrepancy that the parameters partly absorb makes the
     bands disagree on the score (J > H) and eta < 1.
 
-    The trace is taken in the posterior's whitened coordinates (cov = L L^T), where
-    L^T H L = I - L^T P0 L has eigenvalues h_i, the share of the posterior precision that
-    the record gives along eigenvector v_i (1: all of it; 0: the prior's alone), and
-    tr(H^-1 J) = sum_i v_i^T (L^T J L) v_i / h_i. Directions with h_i < INFORMED_SHARE are
-    left out (k counts the others): there the posterior is the prior's whatever eta, and
-    h_i, a difference of two nearly equal precisions of which one is estimated from the
-    particles, comes out near 0 or below it, so that inverting it (as the plain
-    p / tr(H^-1 J) does) sends eta to its floor on sampling noise alone (on one of the
-    Model-3 acceptance runs, in three of four SMC seeds). Returns eta in [0.02, 1]."""
-    p = z_mean.size
+    The trace is over the directions the record informs (:func:`informed_adjustment`).
+    Returns eta in [0.02, 1]."""
     step = SCORE_STEP_STD * np.sqrt(np.diag(cov))
     g = band_scores(target, z_mean[None], step)[0]  # (B, p)
     if not np.all(np.isfinite(g)):
@@ -265,14 +257,33 @@ def learning_rate(target: RecordTarget, z_mean: np.ndarray, cov: np.ndarray) -> 
     n_b = g.shape[0]
     d = g - g.mean(axis=0)
     J = n_b / max(n_b - 1, 1) * d.T @ d
+    eta = informed_adjustment(cov, prior_curvature(target.priors, z_mean), J)
+    return float(np.clip(eta, 0.02, 1.0))
+
+
+def informed_adjustment(cov: np.ndarray, p0: np.ndarray, J: np.ndarray) -> float:
+    """``k / tr(H^-1 J)`` over the k directions the record informs, H = cov^-1 - p0 (all
+    (p, p), internal coordinates; 1.0 when no direction is informed).
+
+    The trace is taken in the posterior's whitened coordinates (cov = L L^T), where
+    L^T H L = I - L^T p0 L has eigenvalues h_i, the share of the posterior precision that
+    the record gives along eigenvector v_i (1: all of it; 0: the prior's alone), and
+    tr(H^-1 J) = sum_i v_i^T (L^T J L) v_i / h_i exactly. Directions with h_i <
+    INFORMED_SHARE are left out (k counts the others): there the posterior is close to the
+    prior's and little changed by eta, and h_i, a difference of two nearly equal precisions
+    of which one is estimated from the particles, comes out near 0 or below it, so that
+    inverting it (as the plain p / tr(H^-1 J) does) sends eta to its floor on sampling
+    noise alone (3 of the 4 Model-3 acceptance runs; on run R4, in 3 of 4 SMC seeds). With
+    flat or log priors only (p0 = 0) every h_i is 1 and this is p / tr(cov J)."""
+    p = cov.shape[0]
     L = np.linalg.cholesky(cov + 1e-12 * np.trace(cov) / p * np.eye(p))
-    share = np.eye(p) - L.T @ prior_curvature(target.priors, z_mean) @ L
+    share = np.eye(p) - L.T @ p0 @ L
     h, v = np.linalg.eigh(0.5 * (share + share.T))
     informed = h >= INFORMED_SHARE
     if not np.any(informed):
         return 1.0
     j = np.einsum("ik,ij,jk->k", v, L.T @ J @ L, v)
-    return float(np.clip(informed.sum() / np.sum(j[informed] / h[informed]), 0.02, 1.0))
+    return float(informed.sum() / np.sum(j[informed] / h[informed]))
 
 
 def prior_curvature(priors, z: np.ndarray) -> np.ndarray:

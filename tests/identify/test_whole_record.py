@@ -14,6 +14,7 @@ from fe_update.identify.whole_record import (
     IdentificationFailure,
     RecordTarget,
     diagnostics,
+    informed_adjustment,
     learning_rate,
 )
 
@@ -178,6 +179,48 @@ def test_learning_rate_leaves_out_a_direction_only_the_prior_informs():
         m, v = x.mean(axis=0), np.cov(x.T)
         two = learning_rate(tg, m[:2], v[:2, :2])
         assert learning_rate(tg3, m, v) == pytest.approx(two, rel=0.02), seed
+
+
+def test_informed_adjustment_is_the_plain_trace_when_every_direction_is_informed():
+    """Reference: the plain formula p / tr(H^-1 J), H = cov^-1 - P0, by a linear solve, on
+    20 random correlated cases (p = 5, a normal prior's curvature on two parameters, each
+    direction's share of the precision at least 0.3); and p / tr(cov J) without priors.
+    Agreement to 1e-8 (relative)."""
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        a = rng.standard_normal((5, 5))
+        precision = a @ a.T + 0.5 * np.eye(5)
+        p0 = np.zeros((5, 5))
+        p0[1, 1], p0[3, 3] = 0.3 * precision[1, 1], 0.2 * precision[3, 3]
+        cov = np.linalg.inv(precision + p0)
+        b = rng.standard_normal((5, 8))
+        J = b @ b.T
+        h = np.linalg.eigvalsh(np.eye(5) - np.linalg.cholesky(cov).T @ p0
+                               @ np.linalg.cholesky(cov))
+        assert h.min() >= 0.3
+        plain = 5 / np.trace(np.linalg.solve(np.linalg.inv(cov) - p0, J))
+        assert informed_adjustment(cov, p0, J) == pytest.approx(plain, rel=1e-8)
+        assert informed_adjustment(cov, 0 * p0, J) == pytest.approx(5 / np.trace(cov @ J),
+                                                                   rel=1e-8)
+
+
+def test_learning_rate_does_not_depend_on_a_normal_prior_of_an_informed_parameter():
+    """Reference: the learning rate under flat priors of the same records. The rate belongs
+    to the likelihood, not to the prior: a normal prior on the second parameter, centred at
+    the posterior mean with the likelihood's posterior std (so the record holds about half
+    of the posterior precision along it), with the posterior covariance (cov^-1 + P0)^-1,
+    must give the same eta within 3 % in all 8 cases (a 10 % band-to-band gain error)."""
+    for seed in range(8):
+        tg, truth = linear_case(0.1, seed)
+        mean, cov = posterior_moments(tg, truth)
+        b = ParameterPrior(name="b", lower=-5, upper=5, scale="normal", mean=float(mean[1]),
+                           std=float(np.sqrt(cov[1, 1])))
+        tg_b = target(tg.observed, tg.forward,
+                      PriorSet(parameters=(tg.priors.parameters[0], b)))
+        p0 = np.diag([0.0, 1.0 / b.std**2])
+        cov_b = np.linalg.inv(np.linalg.inv(cov) + p0)
+        assert learning_rate(tg_b, mean, cov_b) == pytest.approx(
+            learning_rate(tg, mean, cov), rel=0.03), seed
 
 
 def test_diagnostics_fit_verdicts_and_failure():
