@@ -180,7 +180,9 @@ def test_identification_runs_after_updating(whole_job):
 
 
 @pytest.mark.xfail(strict=True, reason="issue 11 not met here: measured R4 front suspension "
-                   "+11.6 % after updating (R2's suspensions -10.9 % and +10.1 %)")
+                   "+11.6 % after updating (R2's suspensions -2.1 % and +0.2 %; -10.9 % and "
+                   "+10.1 % before the learning rate left out the directions only the "
+                   "weighing informs)")
 def test_identified_suspensions_after_updating(whole_job):
     """Issue 11's limits on every run: suspension stiffnesses within 10 %, dampers within 20 %
     of the truth file's."""
