@@ -30,14 +30,14 @@ level is the fitted N), P on the road interpolated from them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import optimize, signal
 from scipy.special import digamma
 
-from fe_update.vbi.profile import ISO8608_CLASSES, ISO8608_N0, iso8608_gd_n0
+from fe_update.vbi.profile import ISO8608_CLASSES, ISO8608_N0, iso8608_gd_n0, survey_tracks
 
 if TYPE_CHECKING:
     from fe_update.workbook import Profile
@@ -205,23 +205,16 @@ class RoadEstimate:
         the survey's noise is each track's own; the other part, (1 - H) r, carries the
         tracks' coherence, but only at short waves where H < 1 and the tracks' roughness is
         least coherent."""
-        from dataclasses import replace
-
-        from fe_update.vbi.profile import survey_tracks
-
         if not self.column_fits:
             return None
         ch = np.asarray(self.survey.chainage_m, float)
         step = self.fits[0].step_m
         draws = {k: 1e3 * stationary_draws(f.error_psd, ch.size, step, n_draws, rng)
                  for k, f in self.column_fits.items()}
-        dx = float(self.x_m[1] - self.x_m[0])
-        out = np.empty((int(n_draws), 2, self.x_m.size))
-        for i in range(int(n_draws)):
-            one = replace(self.survey, **{k: d[i] for k, d in draws.items()})
-            for j, t in enumerate(survey_tracks(one, self.x_m, self.interpolation)):
-                out[i, j] = filtered_track(t, dx, None, self.contact_length_m)
-        return out
+        return np.stack([
+            under_the_wheels(replace(self.survey, **{k: d[i] for k, d in draws.items()}),
+                             self.x_m, self.interpolation, self.contact_length_m)
+            for i in range(int(n_draws))])
 
 
 def _survey_step(chainage_m: np.ndarray) -> tuple[float, str]:
@@ -260,8 +253,6 @@ def wiener_profile(profile, wiener: bool = True):
     centreline and each wheel track given) replaced by its Wiener estimate at the survey
     points, each fitted to its own survey (module docstring), and the fits (column ->
     SurveyFit); the profile unchanged, no fits and why, when it cannot be."""
-    from dataclasses import replace
-
     if not wiener:
         return profile, {}, " (no Wiener filter asked for)"
     step, fits, reason = _column_fits(profile)
@@ -277,14 +268,19 @@ def road_estimate(profile, x_m: np.ndarray, interpolation: str, contact_length_m
     """The wheel tracks on the uniform grid x_m (n_x,) m from a workbook Profile (chainage_m,
     elevation_mm, optional left_mm / right_mm): the survey's Wiener estimate at its own points
     (:func:`wiener_profile`; filtering there, not on the finer grid, keeps the noise level N
-    the fit found), interpolated (:func:`fe_update.vbi.profile.survey_tracks`), then the tyre
-    patch P(n) on the grid."""
-    from fe_update.vbi.profile import survey_tracks
-
+    the fit found), then :func:`under_the_wheels`."""
     x = np.asarray(x_m, float)
     estimate, fits, reason = wiener_profile(profile, wiener)
-    left, right = survey_tracks(estimate, x, interpolation)
-    dx = float(x[1] - x[0])
-    tracks = [filtered_track(t, dx, None, contact_length_m) for t in (left, right)]
-    return RoadEstimate(x, tracks[0], tracks[1], fits, contact_length_m, reason, profile,
-                        interpolation)
+    left, right = under_the_wheels(estimate, x, interpolation, contact_length_m)
+    return RoadEstimate(x, left, right, fits, contact_length_m, reason, profile, interpolation)
+
+
+def under_the_wheels(profile, x_m: np.ndarray, interpolation: str,
+                     contact_length_m: float) -> np.ndarray:
+    """(2, n_x) m, the left and right tracks of a workbook Profile as the wheels see them on
+    the uniform grid x_m (n_x,): interpolated (:func:`fe_update.vbi.profile.survey_tracks`),
+    then under the tyre patch P(n). The road estimate and the draws of its error go through
+    this one path, so the error is carried exactly as the estimate is made."""
+    dx = float(x_m[1] - x_m[0])
+    return np.stack([filtered_track(t, dx, None, contact_length_m)
+                     for t in survey_tracks(profile, x_m, interpolation)])
