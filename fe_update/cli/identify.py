@@ -66,10 +66,10 @@ def register(subparsers) -> None:
 def add_smc_model_arguments(p) -> None:
     """--bridge-damping, --survey-filter and --survey-error, the smc method's bridge and road
     (shared by ``fe-update identify`` and ``update_model.py``)."""
-    p.add_argument("--bridge-damping", choices=("model", "measured"), default="model",
-                   help="bridge modal damping of the smc method: model (the model file's ratio, "
-                        "default) or measured (a Rayleigh law fitted to the measured modes' "
-                        "damping)")
+    p.add_argument("--bridge-damping", choices=("model", "measured"), default=None,
+                   help="bridge modal damping of the smc method: measured (a Rayleigh law "
+                        "fitted to the measured modes' damping; the smc default) or model "
+                        "(the model file's ratio; the bootstrap filter's)")
     p.add_argument("--survey-filter", choices=("wiener", "none"), default="wiener",
                    help="road under the wheels of the smc method: wiener (the survey's Wiener "
                         "estimate, which removes its error's bias, default) or none (the "

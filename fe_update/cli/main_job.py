@@ -85,7 +85,8 @@ def check_runs(workbook, model, args) -> None:
 def identify_runs(workbook, model, args, measured=None) -> tuple[list, list]:
     """Identify the truck of every run of ``workbook`` over the calibrated ``model``
     (:func:`fe_update.identify.workbook_runs.identify_all_runs`; ``measured``: the modes the
-    updating used, whose damping ``--bridge-damping measured`` takes): (results, failures)."""
+    updating used, whose damping the smc method's bridge takes unless ``--bridge-damping
+    model``): (results, failures)."""
     from fe_update.cli import about
     from fe_update.cli.identify import identification_bridge
     from fe_update.cli.progress import TerminalProgress

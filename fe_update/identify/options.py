@@ -39,9 +39,10 @@ class IdentifyOptions(BaseModel):
     pre-warp the bridge modes for the Newmark step (smc; :func:`~fe_update.identify.forward.
     prewarped`); band_hz : width of the frequency bands with their own error covariance
     (smc);
-    bridge_damping : ``model`` (default: every bridge mode at the model file's ratio) or
-    ``measured`` (a Rayleigh law fitted to the measured modes' damping, sheet ``modes`` or the
-    main job's OMA: :mod:`fe_update.identify.bridge_damping`; smc);
+    bridge_damping : ``measured`` (a Rayleigh law fitted to the measured modes' damping, sheet
+    ``modes`` or the main job's OMA: :mod:`fe_update.identify.bridge_damping`; smc only) or
+    ``model`` (every bridge mode at the model file's ratio); default None: ``measured`` with
+    smc, ``model`` with bootstrap (see :attr:`uses_measured_damping`);
     fit_misfit / fail_misfit : misfit ratios above which the report says the model does not
     fit a sensor / the identification fails (smc); smc_ess : the tempering's ESS target.
 
@@ -84,7 +85,7 @@ class IdentifyOptions(BaseModel):
     survey_error: Literal["propagate", "ignore"] = "propagate"
     prewarp: bool = True
     mesh_refinement: float = Field(default=1.5, ge=1.0, le=4.0)
-    bridge_damping: Literal["model", "measured"] = "model"
+    bridge_damping: Literal["model", "measured"] | None = None
     band_hz: float = Field(default=2.5, gt=0.0, le=50.0)
     adjust: bool = True
     fit_misfit: float = Field(default=0.5, gt=0.0, le=1.0)
@@ -122,6 +123,16 @@ class IdentifyOptions(BaseModel):
             raise ValueError(f"anneal = {list(v)}: expected noise factors in [1, 100] ending "
                              f"with 1.0 (the last pass uses the stated noise)")
         return v
+
+    @property
+    def uses_measured_damping(self) -> bool:
+        """Whether the bridge's modes take the measured modes' damping law: ``bridge_damping``
+        as given, else the default method's choice (a deck's damping changes from mode to
+        mode, and the ambient test measured it; the bootstrap filter keeps the model file's
+        ratio, as the thesis did)."""
+        if self.bridge_damping is not None:
+            return self.bridge_damping == "measured"
+        return self.method == "smc"
 
     @property
     def particles(self) -> int:

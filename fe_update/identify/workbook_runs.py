@@ -43,7 +43,7 @@ def identify_options(vehicle_model: int = 1, particles: int | None = None,
                      substeps: int | None = None, method: str = "smc",
                      highpass_hz: float | None = None,
                      lowpass_hz: float | None = None,
-                     bridge_damping: str = "model",
+                     bridge_damping: str | None = None,
                      survey_filter: str = "wiener",
                      survey_error: str = "propagate") -> IdentifyOptions:
     """Validated :class:`IdentifyOptions`; a bad value is a one-line InputError naming its flag."""
@@ -179,16 +179,17 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
 
     Uses the run's speed, lane, direction and entry time, its ``vehicles`` row and the
     ``profile`` sheet where present (``profile_interpolation``: see :func:`surveyed_road`).
-    With ``options.bridge_damping = "measured"`` the default method gives the bridge's modes
-    the damping law ``damping`` (default FROM_WORKBOOK: :func:`measured_damping` of the
-    workbook; None: the measured modes gave none, and the report says so); with ``"model"``
-    (the default) they keep the bridge's own ratios (the model file's).
+    With measured damping (``options.uses_measured_damping``: the default method's default)
+    the bridge's modes get the damping law ``damping`` (default FROM_WORKBOOK:
+    :func:`measured_damping` of the workbook; None: the measured modes gave none, and the
+    report says so); with ``bridge_damping = "model"`` (and the bootstrap filter) they keep
+    the bridge's own ratios (the model file's).
 
     Returns an :class:`~fe_update.identify.result.IdentificationResult`.
     """
     run_ = select_run(wb, run_id)
     options = with_workbook_band(options, wb.test_info)
-    measured = options.method == "smc" and options.bridge_damping == "measured"
+    measured = options.uses_measured_damping
     law = None
     if measured:
         law = measured_damping(wb) if damping == FROM_WORKBOOK else damping
@@ -296,11 +297,11 @@ def identify_all_runs(wb, bridge, options: IdentifyOptions, seed: int = 0,
     ``progress`` (optional, :class:`fe_update.progress.Progress`) is told each run;
     ``scheduler`` (a Dask scheduler address) identifies the runs on that cluster, and
     ``jobs`` > 1 (or -1: every core) in that many local worker processes, with the same
-    numbers. ``measured``: the measured modes whose damping the bridge gets with
-    ``options.bridge_damping = "measured"`` (:func:`measured_damping`; default the
+    numbers. ``measured``: the measured modes whose damping the bridge gets with measured
+    damping (``options.uses_measured_damping``; :func:`measured_damping`; default the
     workbook's ``modes`` sheet).
     """
-    law = measured_damping(wb, measured) if options.bridge_damping == "measured" else None
+    law = measured_damping(wb, measured) if options.uses_measured_damping else None
     bridge = chain_bridge_for_runs(wb, bridge, options, law)
     units = [(run.run_id, seed + i) for i, run in enumerate(wb.runs)]
     what = f"({options.particles} particles, Model-{options.vehicle_model})"

@@ -412,7 +412,7 @@ class MeasuredData:
     """Measured modes used as the target: frequencies (n_modes,), shapes (n_modes, n_sensors)
     at ``sensor_xy`` (n_sensors, 2), where they came from ("modes sheet" or "OMA"), and
     their damping ratios (n_modes,; nan where not measured), which the updating does not
-    use (the identification can: ``--bridge-damping measured``)."""
+    use (the identification's bridge does, by default: ``--bridge-damping``)."""
 
     frequencies_hz: np.ndarray
     shapes: np.ndarray

@@ -7,7 +7,9 @@ their own integrated with DOP853 and coupled by waveform relaxation; a delta-sig
 FIR, 100 Hz, 5 % noise; a two-track road surveyed with a 0.3 mm error; tyres and unsprung
 masses off the identifier's typical values; weighed axle loads with a 0.5 % error. The
 identifier gets the workbook and the true bridge's model file on the model file's own mesh
-(the calibration is the updating tests' business), and nothing else.
+(the calibration is the updating tests' business), and nothing else. The default options
+give the bridge's modes the damping law of the workbook's ``modes`` sheet, whose ratios
+carry a 20 % OMA scatter about the true bridge's.
 
 Reference: the truth files. Every number asserted is the identification's posterior against
 the generator's truth.
@@ -44,7 +46,7 @@ LIMITS = {**dict.fromkeys(SPRUNG, 0.03), **dict.fromkeys(STIFF, 0.10),
           **dict.fromkeys(DAMP, 0.20), **dict.fromkeys(CORNERS, 0.10)}
 
 
-def identify_case(case: str, bridge_damping: str = "model") -> list[dict]:
+def identify_case(case: str) -> list[dict]:
     """Identify every run of one acceptance workbook; one row per run and parameter."""
     truth = json.loads((DATA / f"{case}.truth.json").read_text())
     model = true_model(load_model(ROOT / "models" / "example_bridge.toml"),
@@ -54,7 +56,7 @@ def identify_case(case: str, bridge_damping: str = "model") -> list[dict]:
     rows = []
     asserted = CORNERS if vm == 3 else SPRUNG + STIFF + DAMP
     for i, run in enumerate(wb.runs):
-        options = IdentifyOptions(vehicle_model=vm, bridge_damping=bridge_damping)
+        options = IdentifyOptions(vehicle_model=vm)
         res = identify_workbook_run(wb, model, run.run_id, options, seed=i)
         for j, name in enumerate(res.names):
             if name in truth["truck"]:  # every reported parameter the generator knows
@@ -68,13 +70,13 @@ def identify_case(case: str, bridge_damping: str = "model") -> list[dict]:
     return rows
 
 
-def identify_all(bridge_damping: str, results: Path) -> list[dict]:
+def identify_all(results: Path) -> list[dict]:
     """Every case identified once (two processes: the cases are independent)."""
     cases = MODEL1 + MODEL3
     if not cases:
         pytest.fail("no acceptance records in tests/identify/data (run "
                     "tools/make_identify_records.py)")
-    per_case = Parallel(n_jobs=2)(delayed(identify_case)(c, bridge_damping) for c in cases)
+    per_case = Parallel(n_jobs=2)(delayed(identify_case)(c) for c in cases)
     rows = [r for case in per_case for r in case]
     results.write_text(json.dumps(rows, indent=1))  # the figures, kept for the README
     for r in rows:
@@ -89,13 +91,7 @@ def identify_all(bridge_damping: str, results: Path) -> list[dict]:
 @pytest.fixture(scope="module")
 def identified():
     """Every case identified with the default options."""
-    return identify_all("model", RESULTS)
-
-
-@pytest.fixture(scope="module")
-def identified_measured():
-    """Every case identified with the bridge damping of the workbook's measured modes."""
-    return identify_all("measured", RESULTS.with_name(RESULTS.stem + "_measured.json"))
+    return identify_all(RESULTS)
 
 
 def _model1(rows):
@@ -116,28 +112,47 @@ def test_enough_independent_cases():
     assert MODEL3
 
 
+def _off_limits(rows, names):
+    """The rows of ``names`` whose relative error is beyond the issue's limit."""
+    return [(r["case"], r["run"], r["parameter"], round(100 * r["error"], 1))
+            for r in rows if r["parameter"] in names and abs(r["error"]) > LIMITS[r["parameter"]]]
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 11 not fully met: measured over 20 runs, sprung "
-                   "masses 40/40 within 3 % (max 2.7 %), suspensions 37/40 within 10 % (max "
-                   "15.3 %), dampers 38/40 within 20 % (max 22.7 %)")
-def test_model1_errors_within_the_issue_limits(identified):
-    """Sprung masses within 3 %, suspension stiffnesses within 10 %, dampers within 20 %,
-    in every Model-1 run."""
-    bad = [r for r in _model1(identified) if abs(r["error"]) > LIMITS[r["parameter"]]]
-    assert not bad, bad
+def test_model1_sprung_masses_within_3pct(identified):
+    """Sprung masses within 3 % in every Model-1 run (measured: 40/40, max 2.5 %)."""
+    assert not _off_limits(_model1(identified), SPRUNG)
+
+
+@pytest.mark.slow
+def test_model1_dampers_within_20pct(identified):
+    """Dampers within 20 % in every Model-1 run (measured: 40/40, max 17.8 %; 40/40, max
+    18.2 % with another SMC seed for every run; with the model file's ratio for every
+    bridge mode, ``bridge_damping = 'model'``, 38/40, max 22.7 %)."""
+    assert not _off_limits(_model1(identified), DAMP)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 11 not fully met: measured over 20 runs, "
+                   "suspensions 35/40 within 10 % (max 14.8 %; seed 3's R3 -13.6 / -11.2 %, "
+                   "seed 4's R3 +14.8 %), every one within 2 std")
+def test_model1_suspensions_within_10pct(identified):
+    """Suspension stiffnesses within 10 % in every Model-1 run. (With another SMC seed for
+    every run: 35/40, max 16.0 %; with the model file's bridge damping 37/40 and 35/40.)"""
+    assert not _off_limits(_model1(identified), STIFF)
 
 
 @pytest.mark.slow
 def test_estimates_within_three_std(identified):
     """|mean - truth| <= 3 posterior std for every parameter in every case: every reported
     parameter with a truth (sprung, unsprung and axle masses, suspensions, dampers, tyres;
-    232 pairs over the 24 runs; measured max 2.9 std, 2.4 for the 136 with accuracy limits).
-    The survey's error carried into the posterior (road_uncertainty) made it so: given the
-    road estimate, 133 of the 136 were within 3 std (max 3.4). A calibrated posterior would
-    put 0.6 of 232 pairs beyond 3 std on average; these intervals are slightly wide
-    (coverage 97.5 %), but a change of the sampler's path can still move one across: with
-    another SMC seed for every run, one of the 232 (one without an accuracy limit) was at
-    3.65 std."""
+    232 pairs over the 24 runs; measured max 2.4 std, and 2.5 with another SMC seed for
+    every run). The survey's error carried into the posterior (road_uncertainty) made it so:
+    given the road estimate, 135 of the 136 with accuracy limits were within 3 std (max
+    3.25). A calibrated posterior would put 0.6 of 232 pairs beyond 3 std on average; these
+    intervals are slightly wide (coverage 98.3 %), but a change of the sampler's path can
+    move one across: with the model file's bridge damping and another SMC seed, one of the
+    232 (one without an accuracy limit) was at 3.65 std."""
     z = np.array([abs(r["z"]) for r in identified])
     assert len(z) == 20 * 10 + 4 * 8
     assert z.max() <= 3.0, sorted(z)[-5:]
@@ -146,8 +161,8 @@ def test_estimates_within_three_std(identified):
 @pytest.mark.slow
 def test_interval_coverage(identified):
     """The 95 % intervals cover the truth in at least 80 % of the (run, parameter) pairs
-    over at least 20 Model-1 runs (measured: 97.5 % of 120 sprung masses, suspensions and
-    dampers)."""
+    over at least 20 Model-1 runs (measured: 98.3 % of 120 sprung masses, suspensions and
+    dampers; 97.5 % with another SMC seed)."""
     rows = _model1(identified)
     assert len({(r["case"], r["run"]) for r in rows}) >= 20
     cover = np.mean([r["covered"] for r in rows])
@@ -156,37 +171,13 @@ def test_interval_coverage(identified):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 11 not met for Model-3: measured 12 of 16 corner "
-                   "stiffnesses within 10 % (max 20.3 %), every one within 3 std")
+@pytest.mark.xfail(strict=True, reason="issue 11 not met for Model-3: measured 15 of 16 corner "
+                   "stiffnesses within 10 % (R1's front left -11.5 %, at 1.2 std)")
 def test_model3_suspension_stiffnesses_within_10pct(identified):
     """Model-3: the four corner suspension stiffnesses within 10 % in every run. (With
-    another SMC seed for every run: 12 of 16, max 18.0 %. The misses are the left / right
-    splits, the same in both seeds; with the former learning rate, at its floor of 0.02 in 3
-    of the 4 runs, the posteriors were 3 x wider and 13 of 16 came within 10 %.)"""
+    another SMC seed for every run: 15 of 16, max 10.7 %, the same corner. With the model
+    file's bridge damping 12 of 16, max 20.3 %: the left / right splits.)"""
     rows = [r for r in identified if r["case"] in MODEL3 and r["asserted"]]
     assert len(rows) == 4 * 4
     bad = [r for r in rows if abs(r["error"]) > 0.10]
     assert not bad, bad
-
-
-@pytest.mark.slow
-def test_measured_bridge_damping_guards_its_dampers(identified_measured):
-    """With ``bridge_damping = 'measured'`` (a Rayleigh law fitted to each workbook's modes
-    sheet, whose ratios carry a 20 % OMA scatter about the true bridge's damping), measured:
-    the Model-1 dampers 40/40 within 20 % (max 17.8 %; with the model file's ratio 38/40,
-    max 22.7 %), the sprung masses 40/40 within 3 % (max 2.5 %), the Model-3 corners 15/16
-    within 10 % (max 11.5 %; by default 12/16), and every pair within 3 std (max 2.4). The
-    suspensions are not better: 35/40 within 10 % (max 14.8 %). Issue 11's limits are the
-    default's (strict xfail) tests; this guards the measured state: the sprung masses within
-    3 %, at most one damper beyond 20 % and none beyond 25 %, at most one corner beyond 10 %
-    and none beyond 15 %, and every pair within 3 std."""
-    rows = _model1(identified_measured)
-    assert not [r for r in rows if r["parameter"] in SPRUNG and abs(r["error"]) > 0.03]
-    dampers = np.array([abs(r["error"]) for r in rows if r["parameter"] in DAMP])
-    assert np.sum(dampers > 0.20) <= 1 and dampers.max() <= 0.25, np.sort(dampers)[-3:]
-    corners = np.array([abs(r["error"]) for r in identified_measured
-                        if r["case"] in MODEL3 and r["asserted"]])
-    assert corners.size == 16
-    assert np.sum(corners > 0.10) <= 1 and corners.max() <= 0.15, np.sort(corners)[-3:]
-    z = np.array([abs(r["z"]) for r in identified_measured])
-    assert z.max() <= 3.0, sorted(z)[-5:]

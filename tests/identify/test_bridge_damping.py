@@ -136,9 +136,10 @@ def _capture_bridges(monkeypatch) -> list:
 
 
 def test_the_option_decides_which_damping_the_runs_get(monkeypatch):
-    """identify_all_runs with bridge_damping 'measured' hands every run a bridge whose
-    ratios are the Rayleigh closed form of the sheet's fitted law and says so in the report;
-    'model' keeps the given ratios; a sheet without damping gives the 'no law' sentence."""
+    """identify_all_runs by default (smc) hands every run a bridge whose ratios are the
+    Rayleigh closed form of the sheet's fitted law and says so in the report, as does
+    bridge_damping 'measured'; 'model' keeps the given ratios; a sheet without damping gives
+    the 'no law' sentence and keeps them."""
     from dataclasses import replace
 
     from fe_update.identify.workbook_runs import NO_LAW, identify_all_runs
@@ -147,21 +148,34 @@ def test_the_option_decides_which_damping_the_runs_get(monkeypatch):
     beam = beam_bridge(33.0, 2.0e10, 1.2e4, n_modes=6, damping_ratio=0.02)
     seen = _capture_bridges(monkeypatch)
     law = rayleigh_fit(wb.modes.frequencies_hz, wb.modes.damping_ratios)
-    results, failures = identify_all_runs(wb, beam, IdentifyOptions(bridge_damping="measured"))
-    assert not failures and len(seen) == len(wb.runs)
     w = beam.omega
-    for bridge in seen:
-        assert np.allclose(bridge.damping_ratios, law.alpha / (2 * w) + law.beta * w / 2)
-    assert all(r.choices[-1].startswith("Bridge damping: a Rayleigh law") for r in results)
+    for options in (IdentifyOptions(), IdentifyOptions(bridge_damping="measured")):
+        seen.clear()
+        results, failures = identify_all_runs(wb, beam, options)
+        assert not failures and len(seen) == len(wb.runs)
+        for bridge in seen:
+            assert np.allclose(bridge.damping_ratios, law.alpha / (2 * w) + law.beta * w / 2)
+        assert all(r.choices[-1].startswith("Bridge damping: a Rayleigh law") for r in results)
     seen.clear()
-    results, _ = identify_all_runs(wb, beam, IdentifyOptions())
+    results, _ = identify_all_runs(wb, beam, IdentifyOptions(bridge_damping="model"))
     assert all(np.array_equal(b.damping_ratios, beam.damping_ratios) for b in seen)
     assert all(len(r.choices) == 1 and r.choices[0].startswith("Road: the survey's Wiener")
                for r in results)
     no_damping = np.full(wb.modes.damping_ratios.size, np.nan)
     blank = replace(wb, modes=replace(wb.modes, damping_ratios=no_damping))
-    results, _ = identify_all_runs(blank, beam, IdentifyOptions(bridge_damping="measured"))
+    seen.clear()
+    results, _ = identify_all_runs(blank, beam, IdentifyOptions())
+    assert all(np.array_equal(b.damping_ratios, beam.damping_ratios) for b in seen)
     assert all(len(r.choices) == 2 and r.choices[1] == NO_LAW for r in results)
+
+
+def test_the_default_damping_follows_the_method():
+    """The smc method takes the measured damping unless told 'model'; the bootstrap filter
+    keeps the model file's ratio (the thesis's bridge)."""
+    assert IdentifyOptions().uses_measured_damping
+    assert not IdentifyOptions(bridge_damping="model").uses_measured_damping
+    assert not IdentifyOptions(method="bootstrap").uses_measured_damping
+    assert not IdentifyOptions(method="bootstrap", bridge_damping="model").uses_measured_damping
 
 
 def test_measured_damping_is_refused_for_the_bootstrap_filter():
