@@ -63,12 +63,13 @@ def test_example_workbook_truck_identified(identified):
 @pytest.mark.slow
 def test_example_workbook_dampers_and_intervals(identified, request):
     """Dampers within 20 % and every reported parameter above within 3 posterior std (issue
-    11); R1 is an expected failure (strict). Measured: R3's front damper +15.9 % at z 2.74
-    (3.38 before the survey's error was carried into the posterior)."""
+    11); R1 is an expected failure (strict). Measured: R3's front damper +12.2 % at z 1.38
+    (+15.9 % at z 2.74 with the model file's bridge damping)."""
     if identified[0] == "R1":
         request.applymarker(pytest.mark.xfail(strict=True, reason="issue 11 not met on the "
-                                              "example: measured R1 front damper +18.3 % (z 4.7), "
-                                              "rear sprung mass z -2.8"))
+                                              "example: measured R1 front damper +15.8 % (z 3.15; "
+                                              "+18.3 %, z 4.7 with the model file's bridge "
+                                              "damping)"))
     rel, _ = _errors(identified, DAMPERS)
     assert np.all(np.abs(rel) < 0.20)
     _, z = _errors(identified, {**MASS_STIFF, **DAMPERS})

@@ -170,7 +170,7 @@ def _off(summary, truth, limits) -> list:
 def test_identification_runs_after_updating(whole_job):
     """Reference: the truth file's true truck (the runs come from the independent generator).
     Every run identified, with its report; issue 11's limit on the sprung masses: within 3 %
-    (measured: at most 2.3 %)."""
+    (measured: at most 2.1 %)."""
     out, summary, truth = whole_job
     assert [r["run"] for r in summary["runs"]] == ["R1", "R2", "R3", "R4"]
     assert all(r["status"] == "identified" for r in summary["runs"]) and not summary["failed"]
@@ -180,9 +180,8 @@ def test_identification_runs_after_updating(whole_job):
 
 
 @pytest.mark.xfail(strict=True, reason="issue 11 not met here: measured R4 front suspension "
-                   "+11.6 % after updating (R2's suspensions -2.1 % and +0.2 %; -10.9 % and "
-                   "+10.1 % before the learning rate left out the directions only the "
-                   "weighing informs)")
+                   "+13.9 % after updating (+11.6 % with the model file's bridge damping); "
+                   "every damper within 17.1 %")
 def test_identified_suspensions_after_updating(whole_job):
     """Issue 11's limits on every run: suspension stiffnesses within 10 %, dampers within 20 %
     of the truth file's."""
