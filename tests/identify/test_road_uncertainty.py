@@ -205,7 +205,8 @@ MI_CASE, MI_RUN, MI_DRAWS = "model1_seed3", 3, 16
 
 def _identify_on(k: int, survey_error: str = "ignore"):
     """The MI_CASE run identified on the road estimate plus its error draw k (k < 0: on
-    the estimate itself), its mean and std; the truth's bridge as in the acceptance tests."""
+    the estimate itself), its mean and std; the truth's bridge as in the acceptance tests,
+    with the model file's damping ratio for every mode (see the test)."""
     import json
 
     import fe_update.identify.workbook_runs as wr
@@ -227,7 +228,9 @@ def _identify_on(k: int, survey_error: str = "ignore"):
     wr.surveyed_road = imputed if k >= 0 else surveyed
     try:
         res = wr.identify_workbook_run(wb, model, wb.runs[MI_RUN].run_id,
-                                       IdentifyOptions(survey_error=survey_error), seed=MI_RUN)
+                                       IdentifyOptions(survey_error=survey_error,
+                                                       bridge_damping="model"),
+                                       seed=MI_RUN)
     finally:
         wr.surveyed_road = surveyed
     return res.names, res.mean, res.std, res.road_json()
@@ -242,7 +245,11 @@ def test_the_carried_error_matches_multiple_imputation():
     the road's error. The default's std (the error carried in to first order) is within
     0.7-1.4 x its root for every parameter (measured: 0.79-1.23 on seed 3's run R4, where
     the error widens the conditional std by up to 2.8 x); the conditional std alone is
-    below 0.7 x for some. The JSON gives both stds."""
+    below 0.7 x for some. The JSON gives both stds. The bridge keeps the model file's
+    damping ratio: there the survey's error matters most on this run, so the check tells the
+    carried error from none. (With the measured damping law, the default, the road's share
+    of this run's posterior is smaller: measured, the carried std 0.87-1.35 x the MI
+    reference's, the conditional 0.70-1.27 x.)"""
     from joblib import Parallel, delayed
 
     runs = Parallel(n_jobs=2)(delayed(_identify_on)(k) for k in range(MI_DRAWS))
