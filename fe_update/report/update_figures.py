@@ -1,4 +1,8 @@
-"""Report figures of a model update. Each function returns a matplotlib Figure."""
+"""Report figures of a model update. Each function returns a matplotlib Figure.
+
+The panels get fixed margins (:func:`fe_update.report.kit.panel_margins`), set before any
+colorbar takes its share of a panel: a constrained layout measured every label with extra
+draws and doubled the figures' drawing time."""
 
 from __future__ import annotations
 
@@ -26,8 +30,9 @@ def frequency_comparison(res: CalibrationResult) -> plt.Figure:
     c = res.calibration
     n = len(c.measured_hz)
     x = np.arange(n)
-    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, layout="constrained",
+    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(8, 6), sharex=True,
                                      gridspec_kw={"height_ratios": [3, 2]})
+    kit.panel_margins(fig, bottom=0.75, hspace=0.25)
     w = 0.27
     for k, (label, values) in enumerate((("measured", c.measured_hz),
                                          ("initial", c.initial_hz),
@@ -66,7 +71,8 @@ def _heatmap(ax, mac: np.ndarray, fe_hz: np.ndarray, meas_hz: np.ndarray, title:
 def mac_matrix(res: CalibrationResult) -> plt.Figure:
     """Annotated MAC heatmaps, initial and updated model."""
     c = res.calibration
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), layout="constrained")
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    kit.panel_margins(fig, left=1.3, right=0.5, bottom=0.8, wspace=1.4)
     _heatmap(axes[0], c.mac_matrix_initial, c.initial_fe_hz, res.measured.frequencies_hz,
              "MAC, initial model")
     im = _heatmap(axes[1], c.mac_matrix_updated, c.updated_fe_hz, res.measured.frequencies_hz,
@@ -77,7 +83,8 @@ def mac_matrix(res: CalibrationResult) -> plt.Figure:
 
 def ga_convergence(res: CalibrationResult) -> plt.Figure:
     """Best and mean objective per generation for every RSM round (log scale)."""
-    fig, ax = plt.subplots(figsize=(8, 4.5), layout="constrained")
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    kit.panel_margins(fig)
     cmap = plt.get_cmap("viridis")
     n = len(res.calibration.rounds)
     for r in res.calibration.rounds:
@@ -120,8 +127,8 @@ def response_surfaces(res: CalibrationResult) -> plt.Figure:
         return _response_1d(res)
     ncol = min(3, len(pairs))
     nrow = int(np.ceil(len(pairs) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(5 * ncol, 4.3 * nrow), squeeze=False,
-                             layout="constrained")
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5 * ncol, 4.3 * nrow), squeeze=False)
+    kit.panel_margins(fig, right=0.1, hspace=0.6, wspace=1.1)
     for ax, (i, j) in zip(axes.ravel(), pairs):
         GI, GJ, Z, rnd = _objective_on_grid(res, i, j)
         cs = ax.contourf(GI, GJ, Z, levels=20, cmap="viridis_r")
@@ -147,7 +154,8 @@ def _response_1d(res: CalibrationResult) -> plt.Figure:
     coded = to_coded(x[:, None], rnd.design.lower, rnd.design.upper)
     pred = np.column_stack([s.predict(coded) for s in rnd.surfaces])
     J = FrequencyObjective(c.measured_hz)(pred)
-    fig, ax = plt.subplots(figsize=(7, 4), layout="constrained")
+    fig, ax = plt.subplots(figsize=(7, 4))
+    kit.panel_margins(fig)
     ax.semilogy(x, np.maximum(J, 1e-16), color=_COLORS["updated"])
     ax.axvline(c.updated[0], color="r", ls="--", label="optimum")
     ax.set_xlabel(c.keys[0])
@@ -169,8 +177,8 @@ def mode_shapes(res: CalibrationResult) -> plt.Figure:
     n = len(c.measured_hz)
     ncol = min(2, n)
     nrow = int(np.ceil(n / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(6.5 * ncol, 3.2 * nrow), squeeze=False,
-                             layout="constrained")
+    fig, axes = plt.subplots(nrow, ncol, figsize=(6.5 * ncol, 3.2 * nrow), squeeze=False)
+    kit.panel_margins(fig, top=0.75, bottom=1.05, hspace=0.75, wspace=0.8)
     cmap = plt.get_cmap("tab10")
     for m, ax in enumerate(axes.ravel()[:n]):
         meas = c.measured_shapes[m]
@@ -194,7 +202,7 @@ def mode_shapes(res: CalibrationResult) -> plt.Figure:
     for ax in axes.ravel()[n:]:
         ax.set_visible(False)
     handles, labels = axes.ravel()[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncols=min(4, len(labels)), fontsize=7,
+    fig.legend(handles, labels, loc="lower center", ncols=min(4, len(labels)), fontsize=7,
                frameon=False)
     fig.suptitle("Mode shapes at the sensors: measured (markers) vs updated FE (lines)")
     return fig
