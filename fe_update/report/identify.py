@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+from matplotlib.ticker import LogLocator, NullFormatter
 import numpy as np
 import pandas as pd
 
@@ -89,6 +90,8 @@ def _plot_progressive(res: IdentificationResult) -> plt.Figure:
                 else "posterior mean (tempered)")
         if res.history_x is not None:
             ax.set_xscale("log")
+            ax.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))  # 9 per decade: slow
+            ax.xaxis.set_minor_formatter(NullFormatter())
         title = numbers.header(f"{vehicle_parameter_name(res.names[i])} {res.aliases[i]}", q)
         bottom = i + ncol >= p  # the lowest panel of its column carries the shared axis
         kit.finish_axes(ax, res.history_label if bottom else None, title=title,
