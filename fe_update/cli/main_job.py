@@ -155,22 +155,25 @@ def write_all(update_result, identifications, out: Path, inputs=(), failures=())
     """Write the updating and identification outputs into ``out`` atomically."""
     from fe_update.outputs import staged_folder
     from fe_update.report import kit, write_update_outputs
-    from fe_update.report.identify import figure_jobs, write_failure, write_report
+    from fe_update.report.identify import figure_jobs, write_failure, write_pages, write_tables
 
-    # every run's plots in one pool of every core, drawn while the updating's outputs are
-    # written (the load average still counts the identification's own, now idle, workers)
+    # every run's plots in one pool of every core, drawn while the updating's outputs and
+    # the runs' tables are written (the load average still counts the identification's
+    # own, now idle, workers)
     jobs = {res.run_id: figure_jobs(res) for res in identifications}
     with staged_folder(out, inputs) as tmp, kit.FigureRenderer(os.cpu_count()) as figures:
         for run_id, run_jobs in jobs.items():
             figures.submit({(run_id, n): job for n, job in run_jobs.items()})
         write_update_outputs(update_result, tmp)
         if identifications or failures:
-            drawn = figures.results()
             folder = tmp / "identification"
             folder.mkdir()
             for res in identifications:
-                write_report(res, folder / res.run_id,
-                             pngs={n: drawn[(res.run_id, n)] for n in jobs[res.run_id]})
+                write_tables(res, folder / res.run_id)
+            drawn = figures.results()
+            for res in identifications:
+                write_pages(res, folder / res.run_id,
+                            {n: drawn[(res.run_id, n)] for n in jobs[res.run_id]})
             for fail in failures:
                 write_failure(fail, folder / fail.run_id)
             (folder / "summary.json").write_text(

@@ -7,9 +7,9 @@ import json
 from pathlib import Path
 
 import matplotlib.pyplot as plt
-from matplotlib.ticker import LogLocator, NullFormatter
 import numpy as np
 import pandas as pd
+from matplotlib.ticker import LogLocator, NullFormatter
 
 from fe_update.identify.result import IdentificationResult
 from fe_update.report import kit, numbers
@@ -297,18 +297,32 @@ def write_report(res: IdentificationResult, folder: Path, truth: dict | None = N
     """Fill ``folder`` (made if missing) with the plots, ``report.xlsx``, ``report.html`` and
     ``identification.json``; returns ``folder``. ``pngs``: the plots already drawn from
     :func:`figure_jobs` (default: drawn here, in parallel where cores are free)."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = write_tables(res, folder, truth)
     if pngs is None:
         pngs = kit.render_figures(figure_jobs(res))
-    kit.write_pngs(pngs, folder, suffix="")
+    return write_pages(res, folder, pngs, truth)
+
+
+def write_tables(res: IdentificationResult, folder: Path, truth: dict | None = None) -> Path:
+    """The report's parts that need no plot: ``report.xlsx`` and ``identification.json`` in
+    ``folder`` (made if missing), so that they can be written while the plots are drawn."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
     write_xlsx(res, folder / "report.xlsx", truth)
-    kit.write_text(folder / "report.html", render_html(res, pngs, truth))
     doc = {**res.to_json(), "method": res.method}
     if res.diagnostics is not None:
         doc.update(fit=res.fit_json(), choices=list(res.choices),
                    learning_rate=res.extra.get("learning_rate"), **res.road_json())
     kit.write_text(folder / "identification.json", json.dumps(doc, indent=2))
+    return folder
+
+
+def write_pages(res: IdentificationResult, folder: Path, pngs: dict[str, bytes],
+                truth: dict | None = None) -> Path:
+    """The plots (PNG bytes from :func:`figure_jobs`) and ``report.html`` in ``folder``."""
+    folder = Path(folder)
+    kit.write_pngs(pngs, folder, suffix="")
+    kit.write_text(folder / "report.html", render_html(res, pngs, truth))
     return folder
 
 
