@@ -152,9 +152,12 @@ def road_errors(estimate, options: IdentifyOptions, seed: int | None):
     return draws, None
 
 
-#: the report's sentence when ``--bridge-damping measured`` finds no law
+#: the report's sentence when the measured damping (the default method's default) finds no law
 NO_LAW = ("Bridge damping: the measured modes determine no damping law (fewer than two modes "
           "with a damping ratio), so every mode keeps the model file's ratio.")
+#: the report's sentence with ``--bridge-damping model`` (the default method)
+MODEL_RATIO = ("Bridge damping: every mode keeps the model file's ratio (--bridge-damping "
+               "model), not the measured modes' damping.")
 
 
 def measured_damping(wb, measured=None) -> DampingLaw | None:
@@ -221,6 +224,8 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
     added += (error_sentence,) if error_sentence else ()
     if measured:
         added += (law.sentence(bridge.frequencies_hz) if law is not None else NO_LAW,)
+    elif smc:
+        added += (MODEL_RATIO,)
     return replace(res, choices=res.choices + added) if added else res
 
 

@@ -178,7 +178,9 @@ def mode_shapes(res: CalibrationResult) -> plt.Figure:
     ncol = min(2, n)
     nrow = int(np.ceil(n / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(6.5 * ncol, 3.2 * nrow), squeeze=False)
-    kit.panel_margins(fig, top=0.75, bottom=1.05, hspace=0.75, wspace=0.8)
+    legend_rows = int(np.ceil(2 * lines.size / min(4, 2 * lines.size)))  # two per line
+    kit.panel_margins(fig, top=0.75, bottom=0.75 + 0.15 * legend_rows, hspace=0.75,
+                      wspace=0.8)
     cmap = plt.get_cmap("tab10")
     for m, ax in enumerate(axes.ravel()[:n]):
         meas = c.measured_shapes[m]

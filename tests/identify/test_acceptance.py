@@ -113,9 +113,19 @@ def test_enough_independent_cases():
 
 
 def _off_limits(rows, names):
-    """The rows of ``names`` whose relative error is beyond the issue's limit."""
+    """The rows of ``names`` (2 per Model-1 run) whose relative error is beyond the issue's
+    limit."""
+    rows = [r for r in rows if r["parameter"] in names]
+    assert len(rows) == 2 * 20, len(rows)
     return [(r["case"], r["run"], r["parameter"], round(100 * r["error"], 1))
-            for r in rows if r["parameter"] in names and abs(r["error"]) > LIMITS[r["parameter"]]]
+            for r in rows if abs(r["error"]) > LIMITS[r["parameter"]]]
+
+
+def _corner_errors(rows) -> np.ndarray:
+    """|relative error| of the 16 Model-3 corner stiffnesses."""
+    out = np.array([abs(r["error"]) for r in rows if r["case"] in MODEL3 and r["asserted"]])
+    assert out.size == 4 * 4
+    return out
 
 
 @pytest.mark.slow
@@ -130,6 +140,22 @@ def test_model1_dampers_within_20pct(identified):
     18.2 % with another SMC seed for every run; with the model file's ratio for every
     bridge mode, ``bridge_damping = 'model'``, 38/40, max 22.7 %)."""
     assert not _off_limits(_model1(identified), DAMP)
+
+
+@pytest.mark.slow
+def test_stiffness_errors_stay_where_they_were_measured(identified):
+    """A guard below the issue's limits, which the two strict xfails hold: measured with the
+    default options, 5 of the 40 Model-1 suspensions beyond 10 % (max 14.8 %; 16.0 % with
+    another SMC seed) and 1 of the 16 Model-3 corners (max 11.5 %; 10.7 %). No more than 6
+    suspensions beyond 10 % and none beyond 20 %; no more than one corner beyond 10 % and
+    none beyond 15 % (with the model file's bridge damping the corners were 12 of 16, max
+    20.3 %)."""
+    suspensions = np.array([abs(r["error"]) for r in _model1(identified)
+                            if r["parameter"] in STIFF])
+    assert suspensions.size == 40
+    assert np.sum(suspensions > 0.10) <= 6 and suspensions.max() <= 0.20, np.sort(suspensions)[-6:]
+    corners = _corner_errors(identified)
+    assert np.sum(corners > 0.10) <= 1 and corners.max() <= 0.15, np.sort(corners)[-3:]
 
 
 @pytest.mark.slow
@@ -177,7 +203,5 @@ def test_model3_suspension_stiffnesses_within_10pct(identified):
     """Model-3: the four corner suspension stiffnesses within 10 % in every run. (With
     another SMC seed for every run: 15 of 16, max 10.7 %, the same corner. With the model
     file's bridge damping 12 of 16, max 20.3 %: the left / right splits.)"""
-    rows = [r for r in identified if r["case"] in MODEL3 and r["asserted"]]
-    assert len(rows) == 4 * 4
-    bad = [r for r in rows if abs(r["error"]) > 0.10]
-    assert not bad, bad
+    corners = _corner_errors(identified)
+    assert np.all(corners <= 0.10), np.sort(corners)[-3:]

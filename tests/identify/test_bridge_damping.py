@@ -138,11 +138,11 @@ def _capture_bridges(monkeypatch) -> list:
 def test_the_option_decides_which_damping_the_runs_get(monkeypatch):
     """identify_all_runs by default (smc) hands every run a bridge whose ratios are the
     Rayleigh closed form of the sheet's fitted law and says so in the report, as does
-    bridge_damping 'measured'; 'model' keeps the given ratios; a sheet without damping gives
-    the 'no law' sentence and keeps them."""
+    bridge_damping 'measured'; 'model' keeps the given ratios and says so; a sheet without
+    damping gives the 'no law' sentence and keeps them."""
     from dataclasses import replace
 
-    from fe_update.identify.workbook_runs import NO_LAW, identify_all_runs
+    from fe_update.identify.workbook_runs import MODEL_RATIO, NO_LAW, identify_all_runs
 
     wb = read_workbook(DATA / "model1_seed1.xlsx")
     beam = beam_bridge(33.0, 2.0e10, 1.2e4, n_modes=6, damping_ratio=0.02)
@@ -159,8 +159,8 @@ def test_the_option_decides_which_damping_the_runs_get(monkeypatch):
     seen.clear()
     results, _ = identify_all_runs(wb, beam, IdentifyOptions(bridge_damping="model"))
     assert all(np.array_equal(b.damping_ratios, beam.damping_ratios) for b in seen)
-    assert all(len(r.choices) == 1 and r.choices[0].startswith("Road: the survey's Wiener")
-               for r in results)
+    assert all(len(r.choices) == 2 and r.choices[0].startswith("Road: the survey's Wiener")
+               and r.choices[1] == MODEL_RATIO for r in results)
     no_damping = np.full(wb.modes.damping_ratios.size, np.nan)
     blank = replace(wb, modes=replace(wb.modes, damping_ratios=no_damping))
     seen.clear()

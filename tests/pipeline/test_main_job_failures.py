@@ -42,8 +42,7 @@ def test_a_run_that_cannot_be_identified_is_reported_and_the_rest_written(tmp_pa
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         code = main([str(book), "--model", str(ROOT / "models" / "example_bridge.toml"),
-                     "--out", str(out), "--no-progress", "--seed", "1", "--particles", "100",
-                     "--bridge-damping", "measured"])
+                     "--out", str(out), "--no-progress", "--seed", "1", "--particles", "100"])
     stdout = buf.getvalue()
     assert code == EXIT_RUNS_FAILED == 3
     assert (out / "example_bridge.updated.toml").exists() and (out / "report.html").exists()
@@ -59,7 +58,7 @@ def test_a_run_that_cannot_be_identified_is_reported_and_the_rest_written(tmp_pa
     assert "could not be identified" in (out / "identification" / "R2" / "report.html"
                                          ).read_text()
     assert "run R2: NOT IDENTIFIED" in stdout and "exit code 3" in stdout
-    # --bridge-damping measured: R1's bridge had the law of the modes the updating used
+    # the default (smc): R1's bridge had the damping law of the modes the updating used
     r1 = (out / "identification" / "R1" / "report.html").read_text()
     assert "Bridge damping: a Rayleigh law fitted to the damping of the" in r1
     # the survey's error carried in: said in the report, both stds in the summary
