@@ -128,7 +128,7 @@ def response_surfaces(res: CalibrationResult) -> plt.Figure:
     ncol = min(3, len(pairs))
     nrow = int(np.ceil(len(pairs) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(5 * ncol, 4.3 * nrow), squeeze=False)
-    kit.panel_margins(fig, right=0.1, hspace=0.6, wspace=1.1)
+    kit.panel_margins(fig, right=0.8, hspace=0.6, wspace=1.1)  # the colorbars need the right
     for ax, (i, j) in zip(axes.ravel(), pairs):
         GI, GJ, Z, rnd = _objective_on_grid(res, i, j)
         cs = ax.contourf(GI, GJ, Z, levels=20, cmap="viridis_r")
