@@ -18,8 +18,6 @@ import json
 from fe_update.cli.progress import TerminalProgress
 from fe_update.errors import InputError
 from fe_update.finite import require_finite
-from fe_update.identify.workbook_runs import identify_options, identify_workbook_run, select_run
-from fe_update.report.identify import write_report
 
 #: why an identification's estimate stops being finite, and what to change
 IDENTIFY_DIVERGED = ("the filter's passages or weights overflowed; check the record, the "
@@ -82,6 +80,8 @@ def add_smc_model_arguments(p) -> None:
 
 
 def _options(args):
+    from fe_update.identify.workbook_runs import identify_options
+
     return identify_options(args.vehicle_model, args.particles, args.noise_ratio,
                             args.prior_width, args.substeps, args.method, args.highpass_hz,
                             args.lowpass_hz, args.bridge_damping, args.survey_filter,
@@ -103,8 +103,10 @@ def run(args: argparse.Namespace) -> int:
     from fe_update.budget import require
     from fe_update.cli import about
     from fe_update.cli.checks import check_runs_on_deck, check_sensors_on_deck, identify_estimate
+    from fe_update.identify.workbook_runs import identify_workbook_run, select_run
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs
+    from fe_update.report.identify import write_report
     from fe_update.workbook import read_workbook
 
     options = _options(args)
