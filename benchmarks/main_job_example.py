@@ -8,57 +8,69 @@ run) with the default identification (issue 11) beside today's method, measured 
 - reference: ``python update_model.py --method bootstrap`` (the thesis's particle filter,
   1000 particles: the main job's identification before issue 11).
 
-Both on the shipped example (``field_data/example_bridge.xlsx``, four truck runs); wall and CPU
-time (this process and its workers) of each, the identification stage separately (the
-updating is the same in both). Target (issue 11): the main job <= 45 s on 2 cores (91 s
-before issue 11).
+Both on the shipped example (``field_data/example_bridge.xlsx``, four truck runs), each in a
+fresh interpreter, as a user starts it (its imports and its worker processes are inside the
+time: the second job reuses nothing of the first). Printed: wall and CPU time (the job and
+every worker it waited for) and the identification stage's wall time (the updating is the same
+in both). Target (issue 11): the main job <= 45 s on 2 cores (91 s before issue 11).
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
+import json
 import resource
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from fe_update.cli import main_job
 
 TARGET_S = 45.0
 
+#: the main job in a fresh interpreter, its identification stage timed (printed as JSON on
+#: stderr's last line)
+_JOB = """
+import json, sys, time
+from fe_update.cli import main_job
+stage = {}
+original = main_job.identify_runs
+def timed(*a, **k):
+    t0 = time.perf_counter()
+    out = original(*a, **k)
+    stage["identify_s"] = time.perf_counter() - t0
+    return out
+main_job.identify_runs = timed
+code = main_job.main(sys.argv[1:])
+print(json.dumps(stage), file=sys.stderr)
+sys.exit(code)
+"""
 
-def _cpu() -> float:
-    me, kids = (resource.getrusage(resource.RUSAGE_SELF),
-                resource.getrusage(resource.RUSAGE_CHILDREN))
-    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+def _children_cpu() -> float:
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return kids.ru_utime + kids.ru_stime
 
 
 def timed_job(label: str, argv: list[str]) -> float:
-    """Run the main job, print its wall and CPU time and the identification stage's share."""
-    stages = {}
-    original = main_job.identify_runs
-
-    def identify_timed(*a, **k):
-        t0 = time.perf_counter()
-        out = original(*a, **k)
-        stages["identify"] = time.perf_counter() - t0
-        return out
-
-    main_job.identify_runs = identify_timed
+    """Run the main job in a fresh interpreter; print its wall and CPU time and the
+    identification stage's wall time."""
     with tempfile.TemporaryDirectory() as tmp:
-        t0, c0 = time.perf_counter(), _cpu()
-        with contextlib.redirect_stdout(io.StringIO()):
-            code = main_job.main([*argv, "--out", str(Path(tmp) / "out"), "--quiet"])
-        wall, cpu = time.perf_counter() - t0, _cpu() - c0
-    main_job.identify_runs = original
+        cmd = [sys.executable, "-c", _JOB, *argv, "--out", str(Path(tmp) / "out"), "--quiet"]
+        t0, c0 = time.perf_counter(), _children_cpu()
+        done = subprocess.run(cmd, check=False, cwd=ROOT, capture_output=True, text=True)
+        wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
+    lines = done.stderr.strip().splitlines()
+    try:
+        stage = json.loads(lines[-1]) if lines else {}
+    except json.JSONDecodeError:
+        stage = {}
+    if not stage and done.returncode not in (0, 3):
+        print(done.stderr[-2000:], file=sys.stderr)
     print(f"{label:40s} {wall:7.1f} s wall {cpu:7.1f} s CPU  (identification "
-          f"{stages.get('identify', float('nan')):.1f} s; exit code {code})")
+          f"{stage.get('identify_s', float('nan')):.1f} s; exit code {done.returncode})")
     return wall
 
 
