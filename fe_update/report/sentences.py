@@ -119,20 +119,34 @@ def value_with_unit(v: float, q: numbers.Quantity | None) -> str:
 
 
 def _axle_sentence(res) -> str | None:
-    """Axle masses: identified sprung mass plus the unsprung mass held at its nominal value."""
-    parts = []
+    """Axle masses: the identified axle mass (sprung plus unsprung, both identified, under
+    the weighing's constraint) where the result has it, else the identified sprung mass plus
+    the unsprung mass held at its nominal value."""
+    parts, summed = [], False
     for axle in ("front", "rear"):
-        name = f"{axle}_sprung_mass_kg"
-        if name in res.names:
-            i = res.names.index(name)
-            total = res.mean[i] + res.fixed.get(f"{axle}_unsprung_mass_kg", 0.0)
-            lead = f"{axle} axle carries" if not parts else f"its {axle} axle"
-            parts.append(f"{lead} {value_with_unit(total, _TONNES)} ± "
-                         f"{pct(100 * res.std[i] / total)}")
+        total, std = _axle_mass(res, axle)
+        if total is None:
+            continue
+        summed |= f"{axle}_axle_mass_kg" not in res.names
+        lead = f"{axle} axle carries" if not parts else f"its {axle} axle"
+        parts.append(f"{lead} {value_with_unit(total, _TONNES)} ± {pct(100 * std / total)}")
     if not parts:
         return None
-    return (f"The truck's {join_words(parts)} (± one standard deviation; sprung mass "
-            "identified, unsprung mass at its nominal value).")
+    how = ("sprung mass identified, unsprung mass at its nominal value" if summed else
+           "sprung and unsprung mass identified, with the weighed axle load as a constraint")
+    return f"The truck's {join_words(parts)} (± one standard deviation; {how})."
+
+
+def _axle_mass(res, axle: str) -> tuple[float | None, float]:
+    """(mean, std) in kg of one axle's mass: identified directly, or its identified sprung
+    mass plus the fixed unsprung mass (std: the sprung mass's); (None, 0) if neither."""
+    for name, fixed in ((f"{axle}_axle_mass_kg", 0.0),
+                        (f"{axle}_sprung_mass_kg", res.fixed.get(f"{axle}_unsprung_mass_kg",
+                                                                  0.0))):
+        if name in res.names:
+            i = res.names.index(name)
+            return res.mean[i] + fixed, res.std[i]
+    return None, 0.0
 
 
 def vehicle_parameter_name(name: str) -> str:

@@ -1,5 +1,9 @@
 """Summary sentences, checked against numbers worked out by hand from the inputs."""
 
+import dataclasses
+
+import numpy as np
+
 from fe_update.report.sentences import identification_summary, parameter_sentence
 from tests.report.test_browser import _identification_result
 
@@ -10,6 +14,27 @@ def test_axle_mass_sentence_adds_the_fixed_unsprung_mass():
     text = identification_summary(_identification_result())[0]
     assert text.startswith("The truck's front axle carries 6.00 t ± 1.80 % and its rear axle "
                            "11.0 t ± 2.00 %")
+
+
+def test_axle_mass_sentence_takes_the_identified_axle_mass():
+    """With the unsprung masses identified (the smc default), the sentence gives the
+    identified axle masses, not the sprung masses: front 6100 kg = 6.10 t, std 61 kg / 6100
+    kg = 1.00 %; rear 11 900 kg = 11.9 t, 238 / 11 900 = 2.00 % (reference: the values put
+    in, by hand; the sprung masses alone would read 5.40 t and 11.0 t)."""
+    names = ("front_sprung_mass_kg", "front_unsprung_mass_kg", "rear_sprung_mass_kg",
+             "rear_unsprung_mass_kg", "front_axle_mass_kg", "rear_axle_mass_kg")
+    mean = np.array([5400.0, 700.0, 11000.0, 900.0, 6100.0, 11900.0])
+    std = np.array([100.0, 50.0, 200.0, 60.0, 61.0, 238.0])
+    res = dataclasses.replace(_identification_result(), names=names, aliases=("",) * 6,
+                              mean=mean, std=std, ci95=np.vstack([mean - 2 * std,
+                                                                  mean + 2 * std]),
+                              prior_lower=0.5 * mean, prior_upper=1.5 * mean, fixed={},
+                              history_mean=np.tile(mean, (400, 1)),
+                              history_std=np.tile(std, (400, 1)))
+    text = identification_summary(res)[0]
+    assert text.startswith("The truck's front axle carries 6.10 t ± 1.00 % and its rear axle "
+                           "11.9 t ± 2.00 % (± one standard deviation; sprung and unsprung "
+                           "mass identified, with the weighed axle load as a constraint)")
 
 
 def test_parameter_sentence_names_changes_and_unidentifiable_ones():
