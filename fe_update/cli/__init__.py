@@ -44,6 +44,14 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
 
 
+def seed(text: str) -> int:
+    """argparse type of every ``--seed``: an integer numpy's generators accept (>= 0)."""
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} is invalid; expected an integer >= 0")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="fe-update", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)

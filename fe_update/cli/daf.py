@@ -10,6 +10,7 @@ from pathlib import Path
 
 from fe_update.budget import require
 from fe_update.cli import about
+from fe_update.cli import seed as cli_seed
 from fe_update.cli.progress import TerminalProgress
 from fe_update.daf.budget import study_estimate
 from fe_update.daf.studies import n_cells, run_study
@@ -30,7 +31,7 @@ def register(subparsers) -> None:
                               "over road roughness) with code values beside it")
     p.add_argument("study", type=Path, help="study file (TOML), see docs/daf-study-format.md")
     p.add_argument("--out", type=Path, required=True, help="output folder (replaced)")
-    p.add_argument("--seed", type=int, default=None, help="random seed (overrides [study])")
+    p.add_argument("--seed", type=cli_seed, default=None, help="random seed (overrides [study])")
     p.add_argument("--samples", type=int, default=None,
                    help="roughness samples per cell (overrides [study])")
     p.add_argument("--jobs", type=int, default=None,

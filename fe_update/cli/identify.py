@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from fe_update.cli import seed as cli_seed
 from fe_update.cli.progress import TerminalProgress
 from fe_update.errors import InputError
 from fe_update.finite import require_finite
@@ -37,7 +38,7 @@ def register(subparsers) -> None:
                         "thesis's particle filter with Liu-West moves")
     p.add_argument("--particles", type=int, default=None,
                    help="number of particles (default 400 for smc, 1000 for bootstrap)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=cli_seed, default=0, help="random seed (default 0)")
     p.add_argument("--modes", type=int, default=None,
                    help="FE modes in the VBI (default: smc every mode up to 1.5 x the "
                         "record's cut-off; bootstrap 20)")

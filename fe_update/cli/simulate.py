@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from fe_update.cli import about
+from fe_update.cli import seed as cli_seed
 from fe_update.errors import InputError
 from fe_update.finite import require_finite
 from fe_update.outputs import RunOutputs
@@ -30,7 +31,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("scenario", help="scenario TOML (see docs/vbi-scenario-keys.md)")
     p.add_argument("--out", required=True, help="output folder (created; replaced if exists)")
-    p.add_argument("--seed", type=int, default=None, help="roughness seed (overrides road.seed)")
+    p.add_argument("--seed", type=cli_seed, default=None, help="roughness seed (overrides road.seed)")
     p.add_argument(
         "--samples",
         type=int,

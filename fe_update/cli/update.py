@@ -14,6 +14,7 @@ from pathlib import Path
 
 from pydantic import ValidationError
 
+from fe_update.cli import seed as cli_seed
 from fe_update.cli.progress import TerminalProgress
 from fe_update.errors import InputError
 
@@ -31,7 +32,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="measured modes in the objective: 'auto' (every MAC-paired mode the "
                         "mesh resolves) or a count (default: the model's update.modes, "
                         "itself 'auto' when absent)")
-    p.add_argument("--seed", type=int, help="random seed (default: the model's update.seed)")
+    p.add_argument("--seed", type=cli_seed, help="random seed (default: the model's update.seed)")
     p.add_argument("--oma", action="store_true",
                    help="identify the modes from the 'ambient' record even if a 'modes' sheet "
                         "exists")

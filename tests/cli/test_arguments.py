@@ -1,0 +1,40 @@
+"""Command-line values refused before any work: one line naming the option, exit code 2."""
+
+from pathlib import Path
+
+import pytest
+
+from fe_update.cli import main
+from fe_update.cli.main_job import main as main_job
+
+ROOT = Path(__file__).resolve().parents[2]
+WORKBOOK = str(ROOT / "field_data" / "example_bridge.xlsx")
+MODEL = str(ROOT / "models" / "example_bridge.toml")
+
+
+def _exit_code(entry, argv) -> int:
+    """The exit code of a command (argparse exits; the commands' own checks return it)."""
+    try:
+        return entry(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
+@pytest.mark.parametrize("entry, argv", [
+    (main_job, [WORKBOOK, "--model", MODEL]),
+    (main, ["update", WORKBOOK, "--model", MODEL]),
+    (main, ["identify", WORKBOOK, "--model", MODEL]),
+    (main, ["simulate", MODEL]),
+    (main, ["daf", MODEL]),
+])
+def test_negative_seed_is_one_line_naming_the_option(entry, argv, capsys, tmp_path):
+    """numpy's generators refuse a negative seed with a traceback deep in the work (found by
+    a new user: ``update_model.py --seed -1`` failed after 10 s of FE runs, exit 1); the
+    parser refuses it first, and nothing is written (reference: the rule, seeds >= 0)."""
+    out = tmp_path / "out"
+    rc = _exit_code(entry, [*argv, "--out", str(out), "--seed", "-1"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert err.startswith("error: ") and "\n" not in err and "Traceback" not in err
+    assert "--seed" in err and ">= 0" in err
+    assert not out.exists()
