@@ -29,13 +29,13 @@ import os
 import shutil
 import signal
 import stat
-import tempfile
 import threading
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from fe_update.errors import InputError
+from fe_update.files import temp_file_beside, temp_folder_beside
 
 #: marker file in every output folder fe-update writes (only such folders are replaced)
 MARKER = ".fe-update-output"
@@ -267,25 +267,15 @@ def _signals_held() -> Iterator[None]:
             signal.raise_signal(signum)
 
 
-def _umask_mode(mode: int) -> int:
-    umask = os.umask(0)
-    os.umask(umask)
-    return mode & ~umask
-
-
 def _stage(target: _Target) -> Path:
     """A temporary sibling of ``target`` (a folder with the marker, or a file name)."""
     name = target.path.name
     try:
         if target.kind == "folder":
-            tmp = Path(tempfile.mkdtemp(dir=target.path.parent, prefix=f".{name}.tmp-"))
-            os.chmod(tmp, _umask_mode(0o777))  # mkdtemp makes it private (0700)
+            tmp = temp_folder_beside(target.path, prefix=f".{name}.tmp-")
             (tmp / MARKER).write_text(_MARKER_TEXT, encoding="utf-8")
             return tmp
-        fd, tmp = tempfile.mkstemp(dir=target.path.parent, prefix=f".{name}.tmp-")
-        os.close(fd)
-        os.chmod(tmp, _umask_mode(0o666))
-        return Path(tmp)
+        return temp_file_beside(target.path, prefix=f".{name}.tmp-")
     except OSError as exc:
         raise InputError(f"{target.option} {target.given}: cannot write in "
                          f"{target.path.parent} ({exc.strerror}); expected a writable "

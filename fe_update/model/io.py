@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import tomli_w
 
+from fe_update.files import temp_file_beside
 from fe_update.model.schema import BridgeModel
 from fe_update.validation import load_toml, validate
 
@@ -37,10 +37,9 @@ def save_model(model: BridgeModel, path: str | os.PathLike) -> None:
     """Write ``model`` as TOML atomically (temporary file, then rename)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = temp_file_beside(path)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(dumps_model(model))
+        tmp.write_text(dumps_model(model), encoding="utf-8")
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

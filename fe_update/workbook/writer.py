@@ -17,7 +17,6 @@ from __future__ import annotations
 import contextlib
 import os
 import posixpath
-import tempfile
 import zipfile
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -28,6 +27,7 @@ import numpy as np
 from openpyxl import Workbook
 
 from fe_update.conventions import STANDARD_GRAVITY_M_S2
+from fe_update.files import temp_file_beside
 from fe_update.workbook import schema as S
 from fe_update.workbook.sheets import column_letter
 
@@ -59,10 +59,6 @@ def atomic_save(
         if sheet_xml:
             temps.append(_temp_name(target))
             _replace_parts(temps[0], temps[1], sheet_xml)
-        # mkstemp makes the file private (0600); give it the permissions open() would
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temps[-1], 0o666 & ~umask)
         os.replace(temps[-1], target)
     finally:
         for tmp in temps:
@@ -71,9 +67,7 @@ def atomic_save(
 
 
 def _temp_name(target: Path) -> str:
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
-    return tmp
+    return str(temp_file_beside(target))
 
 
 def _sheet_parts(zf: zipfile.ZipFile) -> dict[str, str]:
