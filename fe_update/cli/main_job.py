@@ -182,7 +182,7 @@ def write_all(update_result, identifications, out: Path, inputs=(), failures=())
 
 
 def run(args) -> int:
-    from fe_update.cli.update import calibrate_from_args, format_summary, input_paths
+    from fe_update.cli.update import calibrate_from_args, format_summary, input_paths, written_line
 
     if args.particles is not None and not 10 <= args.particles <= 200_000:
         raise InputError(f"--particles: {args.particles} is invalid; expected 10..200000")
@@ -195,10 +195,8 @@ def run(args) -> int:
         identifications, failures = finite_results(identifications, failures, args.workbook)
         print(format_identification(identifications, failures))
     write_all(res, identifications, out, input_paths(args), failures)
-    written = f"{res.initial_model.name}.updated.toml, report.xlsx, report.html, figures/"
-    if identifications or failures:
-        written += ", identification/"
-    print(f"\nwritten: {out}/ ({written})")
+    more = ("identification/",) if identifications or failures else ()
+    print("\n" + written_line(res, out, *more))
     if failures:
         print(f"{len(failures)} of {len(workbook.runs)} runs could not be identified "
               f"({', '.join(f.run_id for f in failures)}); exit code {EXIT_RUNS_FAILED}",

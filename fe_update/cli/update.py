@@ -92,6 +92,14 @@ def write_outputs(res, out: Path, inputs=()) -> Path:
     return out
 
 
+def written_line(res, out: Path, *more: str) -> str:
+    """The closing line that lists what a run wrote into ``out`` (``more``: further
+    entries, e.g. ``identification/``)."""
+    parts = (f"{res.initial_model.name}.updated.toml", "report.xlsx", "report.html", "figures/",
+             "paraview/", *more)
+    return f"written: {out}/ ({', '.join(parts)})"
+
+
 def rerun_command(argv: list[str], modes: str) -> str:
     """The command line of this run with ``--modes`` set to ``modes``."""
     out, skip = [], False
@@ -199,8 +207,7 @@ def run(args) -> int:
     res, _, out = calibrate_from_args(args)
     write_outputs(res, out, input_paths(args))
     print(format_summary(res, getattr(args, "command_line", None)))
-    print(f"\nwritten: {out}/ ({res.initial_model.name}.updated.toml, report.xlsx, report.html, "
-          "figures/)")
+    print("\n" + written_line(res, out))
     sys.stdout.flush()
     return 0
 

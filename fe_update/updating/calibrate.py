@@ -132,7 +132,8 @@ class Calibration:
     rounds: tuple[Round, ...]
     best_round: int
     converged: bool
-    measured_index: np.ndarray        # (n_pair,) into the measured modes given
+    measured_index: np.ndarray        # (n_pair,) each paired mode's index among all measured
+    #                                   modes (calibrate's ``numbers``; mode i + 1)
     measured_hz: np.ndarray           # (n_pair,)
     measured_shapes: np.ndarray       # (n_pair, n_sensors)
     initial_pairing: ModePairing
@@ -309,13 +310,17 @@ def _run_round(r: int, lo, hi, forward, space, options, shapes_meas, objective,
 
 def calibrate(forward: Forward, space: ParameterSpace, measured_hz: np.ndarray,
               measured_shapes: np.ndarray, options: CalibrationOptions | None = None,
-              weights: np.ndarray | None = None) -> Calibration:
+              weights: np.ndarray | None = None, numbers: np.ndarray | None = None
+              ) -> Calibration:
     """Update ``space``'s parameters so the forward frequencies match the measured ones.
 
     measured_hz (n_measured,), measured_shapes (n_measured, n_sensors) at the sensors the
     forward returns shapes for. Measured modes that do not pair (MAC < threshold) at the
     initial values are left out; fewer paired modes than parameters is an InputError.
+    numbers (n_measured,) int: each given mode's index among all measured modes (default
+    0, 1, ...), by which the notes and ``measured_index`` name it (a mode is "mode i + 1").
     """
+    numbers = np.arange(len(measured_hz)) if numbers is None else np.asarray(numbers)
     options = options or CalibrationOptions()
     notes = []
     if options.center_points > 1:
@@ -328,8 +333,9 @@ def calibrate(forward: Forward, space: ParameterSpace, measured_hz: np.ndarray,
     pairing, init_fe_hz = _initial_pairing(cached, space, measured_shapes, options.mac_threshold,
                                            uses_shapes)
     for i in pairing.unpaired_measured:
-        notes.append(f"measured mode {i + 1} ({measured_hz[i]:.3f} Hz) has no FE partner at "
-                     f"MAC ≥ {options.mac_threshold} and is left out of the objective")
+        notes.append(f"measured mode {numbers[i] + 1} ({measured_hz[i]:.3f} Hz) has no FE "
+                     f"partner at MAC ≥ {options.mac_threshold} and is left out of the "
+                     "objective")
     meas_idx, _ = paired_indices(pairing)
     shapes_meas = measured_shapes[meas_idx]
     w = None if weights is None else np.asarray(weights, float)[meas_idx]
@@ -354,11 +360,11 @@ def calibrate(forward: Forward, space: ParameterSpace, measured_hz: np.ndarray,
     notes.extend(s.note for s in rounds[0].surface_stats[:1] if s.note)
     best = rounds[-1] if converged else min(rounds, key=lambda r: r.objective_fe)
     return _assemble(space, rounds, best, converged, cached, pairing, init_fe_hz,
-                     measured_hz, measured_shapes, objective, notes)
+                     measured_hz, measured_shapes, objective, notes, numbers)
 
 
 def _assemble(space, rounds, best, converged, cached, pairing, init_fe_hz, measured_hz,
-              measured_shapes, objective, notes) -> Calibration:
+              measured_shapes, objective, notes, numbers) -> Calibration:
     meas_idx, init_fe_index = paired_indices(pairing)
     freqs, shapes = cached(best.optimum[None, :])
     upd_fe_hz, upd_shapes = freqs[0], shapes[0]
@@ -372,7 +378,7 @@ def _assemble(space, rounds, best, converged, cached, pairing, init_fe_hz, measu
         keys=space.keys, lower=np.asarray(space.lower, float),
         upper=np.asarray(space.upper, float), initial=np.asarray(space.initial, float),
         updated=best.optimum, rounds=tuple(rounds), best_round=best.index, converged=converged,
-        measured_index=meas_idx, measured_hz=measured_hz[meas_idx],
+        measured_index=numbers[meas_idx], measured_hz=measured_hz[meas_idx],
         measured_shapes=measured_shapes[meas_idx], initial_pairing=pairing,
         initial_hz=initial_hz, updated_hz=updated_hz,
         initial_errors_pct=100.0 * objective.relative_errors(initial_hz),
@@ -617,7 +623,8 @@ def update_bridge_model(model: BridgeModel, workbook, *, workbook_name: str,
     if model.update.mesh_correction:
         forward = MeshCorrectedForward(forward, choice.mesh_factors(choice.n_fe_needed))
         notes.append(mesh_correction_note(choice))
-    cal = calibrate(forward, space, meas.frequencies_hz[order], meas.shapes[order], options)
+    cal = calibrate(forward, space, meas.frequencies_hz[order], meas.shapes[order], options,
+                    numbers=order)
     cal = _with_notes(cal, notes)
     require_finite("model updating", "the FE runs or the response surfaces overflowed; check "
                    "the [update] bounds and the measured modes", updated_parameters=cal.updated,

@@ -131,6 +131,24 @@ def test_modes_sheet_route_recovers_the_true_bridge(modes_route):
         assert abs(err[key]) < 3.0, (key, err)
 
 
+def test_modes_are_numbered_as_the_workbook_numbers_them(modes_route):
+    """The report's frequency table names each mode by its number on the workbook's 'modes'
+    sheet, as the notes do (a new user found the table's "mode 7" at 24.77 Hz beside a note
+    on "measured mode 7 (23.486 Hz)": the table counted the modes it used). Reference: the
+    'modes' sheet read back with pandas."""
+    sheet = pd.read_excel(EXAMPLE, sheet_name="modes", engine="calamine").set_index("mode")
+    freqs = pd.read_excel(modes_route / "report.xlsx", sheet_name="frequencies",
+                          engine="calamine")
+    np.testing.assert_allclose(freqs["measured_Hz"],
+                               sheet.loc[freqs["mode"], "frequency_hz"], rtol=1e-9)
+    left_out = sheet.index.difference(freqs["mode"])
+    assert left_out.size >= 1  # the example leaves its torsion 3 out (the mesh's error)
+    notes = pd.read_excel(modes_route / "report.xlsx", sheet_name="summary", engine="calamine")
+    text = " ".join(map(str, notes.to_numpy().ravel()))
+    for mode in left_out:
+        assert f"measured mode {mode} ({sheet.loc[mode, 'frequency_hz']:.3f} Hz)" in text
+
+
 def test_updated_table_records_the_change(modes_route):
     """The spec's [updated] table names the workbook and the frequency errors."""
     upd = _updated(modes_route, "example_bridge")["updated"]
