@@ -232,14 +232,12 @@ def render_png(fig: plt.Figure, dpi: int = DPI) -> bytes:
 
 def updated_modes(res: CalibrationResult):
     """The calibrated model's FE modes on the whole mesh, and for each FE mode of the pairing
-    (``calibration.updated_fe_hz``) its index among them (matched by frequency: the same
-    model, so they agree to rounding)."""
-    from fe_update.fe import modal_analysis
+    (the forward's index, ``calibration.updated_fe_index``) its index among them: the
+    forward's modes are the model's lowest vertical ones, in order (not matched by frequency,
+    which the mesh correction moves by up to a few per cent, past a neighbouring mode)."""
+    from fe_update.updating.forward import vertical_modes
 
-    c = res.calibration
-    modes = modal_analysis(res.updated_model, n_modes=res.n_fe_modes + 4)
-    index = np.array([int(np.argmin(np.abs(modes.frequencies_hz - f))) for f in c.updated_fe_hz])
-    return modes, index
+    return vertical_modes(res.updated_model, res.n_fe_modes)
 
 
 def deck_shapes(res: CalibrationResult, modes, index) -> dict[str, deck3d.DeckShape]:
@@ -254,7 +252,7 @@ def deck_shapes(res: CalibrationResult, modes, index) -> dict[str, deck3d.DeckSh
         f = numbers.format_value
         title = (f"mode {c.measured_index[m] + 1}: measured "
                  f"{f(c.measured_hz[m], numbers.FREQUENCY)}"
-                 f" Hz, calibrated FE {f(modes.frequencies_hz[k], numbers.FREQUENCY)} Hz "
+                 f" Hz, calibrated FE {f(c.updated_hz[m], numbers.FREQUENCY)} Hz "
                  f"({modes.descriptions[k]}), MAC {f(c.updated_mac[m], numbers.MAC)}")
         out[f"mode_{c.measured_index[m] + 1}_3d"] = deck3d.fe_deck_shape(
             title, modes.bridge.mesh, modes.shapes[k][modes.bridge.deck_uz], xy,

@@ -51,14 +51,20 @@ def _design_point(shared, values):
 
 def _modal_point(model: BridgeModel, keys, values, sensor_xy, n_modes):
     """The lowest ``n_modes`` vertical (bending/torsion) modes at one parameter point."""
-    bridge_model = model_at(model, keys, values)
+    modes, index = vertical_modes(model_at(model, keys, values), n_modes)
+    return modes.frequencies_hz[index], modes.vertical_at(sensor_xy)[index]
+
+
+def vertical_modes(bridge_model: BridgeModel, n_modes: int):
+    """(modes, index): a modal analysis of ``bridge_model`` and the indices (n_modes,) of its
+    lowest ``n_modes`` vertical modes among them, the forward's FE modes 0 .. n_modes - 1."""
     n_compute = n_modes + 4
     for _ in range(3):  # widen the eigen solve if lateral/longitudinal modes crowd it
         modes = modal_analysis(bridge_model, n_modes=n_compute)
         keep = np.array([not d.startswith(_NOT_VERTICAL) for d in modes.descriptions])
         index = np.flatnonzero(keep)[:n_modes]
         if len(index) == n_modes:
-            return modes.frequencies_hz[index], modes.vertical_at(sensor_xy)[index]
+            return modes, index
         n_compute *= 2
     raise ModelError(f"the FE model has only {len(index)} vertical modes among its lowest "
                      f"{modes.n_modes}; {n_modes} are needed for the pairing")

@@ -106,3 +106,40 @@ def test_paraview_files_hold_the_calibrated_modes(update_result):
              if k.startswith("vtu:") and p.suffix == ".vtu"]
     for f in res.calibration.updated_hz:
         assert np.min(np.abs(np.array(freqs) - f)) < 1e-9 * f
+
+
+@pytest.fixture(scope="module")
+def example_update():
+    """The shipped example's update (modes sheet, default options: mesh correction on)."""
+    from pathlib import Path
+
+    from fe_update.updating.calibrate import update_bridge_model
+    from fe_update.workbook import read_workbook
+
+    root = Path(__file__).resolve().parents[2]
+    return update_bridge_model(load_model(root / "models" / "example_bridge.toml"),
+                               read_workbook(root / "field_data" / "example_bridge.xlsx"),
+                               workbook_name="example", source_model="example", n_jobs=2)
+
+
+def test_deck_figures_draw_each_modes_fe_partner(example_update):
+    """Each 3-D figure draws the FE mode the calibration paired with the measured mode: the
+    drawn shape's MAC with the measured one is the pairing's updated MAC, and its title gives
+    the table's frequency. Reference: the calibration's own pairing (its forward's shapes at
+    the sensors), not the report's. The figures matched the FE mode by frequency, so on the
+    example the mesh correction (-2.9 %) sent mode 8 (torsion 4) to torsion 3."""
+    from fe_update.report.numbers import FREQUENCY, format_value
+    from fe_update.report.update_figures import deck_shapes, updated_modes
+
+    res = example_update
+    c = res.calibration
+    modes, index = updated_modes(res)
+    at_sensors = modes.vertical_at(res.measured.sensor_xy)
+    shapes = deck_shapes(res, modes, index)
+    for m in range(len(c.measured_hz)):
+        k = index[c.updated_fe_index[m]]
+        a, b = c.measured_shapes[m], at_sensors[k]
+        mac = (a @ b) ** 2 / ((a @ a) * (b @ b))
+        assert mac == pytest.approx(c.updated_mac[m], abs=1e-6), m
+        title = shapes[f"mode_{c.measured_index[m] + 1}_3d"].title
+        assert f"calibrated FE {format_value(c.updated_hz[m], FREQUENCY)} Hz" in title, title
