@@ -143,7 +143,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"identified {len(res.names)} parameters of the truck of run {res.run_id} "
           f"({options.method}, {options.particles} particles); report in {out}")
     for i, n in enumerate(res.names):
-        print(f"  {n} ({res.aliases[i]}): {res.mean[i]:.5g} +- {res.std[i]:.3g} "
+        symbol = f" ({res.aliases[i]})" if res.aliases[i] != n else ""
+        print(f"  {n}{symbol}: {res.mean[i]:.5g} +- {res.std[i]:.3g} "
               f"[{res.ci95[0, i]:.5g}, {res.ci95[1, i]:.5g}]")
     if res.diagnostics is not None:
         print(res.diagnostics.verdict)

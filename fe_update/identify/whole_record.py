@@ -196,8 +196,10 @@ def _verdict(bad, misfit, excess, ids) -> str:
     worst = int(np.argmax(misfit))
     if not bad:
         return (f"The model fits the record: the residual RMS is at most "
-                f"{100 * misfit.max():.0f} % of the record's RMS (sensor {ids[worst]}), and "
-                f"the estimated error is {_range(excess)} x the stated logger noise.")
+                f"{100 * misfit.max():.0f} % of the record's RMS (sensor {ids[worst]}). The "
+                f"estimated error is {_range(excess)} x the stated logger noise: the rest is "
+                f"model error (bridge model, road survey), which the error model carries into "
+                f"the posterior's spread.")
     listed = ", ".join(f"{s} ({100 * misfit[ids.index(s)]:.0f} %)" for s in bad)
     return (f"The model does not fit the record at {listed}: the residual there is more than "
             f"half of the measured signal, so the parameters below are the best this model "

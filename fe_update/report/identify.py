@@ -16,6 +16,7 @@ from fe_update.report import kit, numbers
 from fe_update.report.kit import Block
 from fe_update.report.sentences import (
     identification_summary,
+    parameter_label,
     value_with_unit,
     vehicle_parameter_name,
 )
@@ -59,6 +60,7 @@ def parameter_block(res: IdentificationResult, truth: dict | None = None) -> Blo
 
 def _parameters_html(res: IdentificationResult, truth: dict | None) -> str:
     df = parameter_table(res, truth)
+    df["alias"] = [a if a != n else "" for n, a in zip(df["parameter"], df["alias"])]
     per_row = [numbers.quantity_of(n) or numbers.RATIO for n in df["parameter"]]
     cols = [c for c in ("alias", "status", *_PER_ROW[:4], "cov_pct", *_PER_ROW[4:],
                         "error_pct") if c in df]
@@ -92,7 +94,7 @@ def _plot_progressive(res: IdentificationResult) -> plt.Figure:
             ax.set_xscale("log")
             ax.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))  # 9 per decade: slow
             ax.xaxis.set_minor_formatter(NullFormatter())
-        title = numbers.header(f"{vehicle_parameter_name(res.names[i])} {res.aliases[i]}", q)
+        title = numbers.header(parameter_label(res.names[i], res.aliases[i]), q)
         bottom = i + ncol >= p  # the lowest panel of its column carries the shared axis
         kit.finish_axes(ax, res.history_label if bottom else None, title=title,
                         title_size=9)
@@ -164,7 +166,8 @@ def _plot_prior_posterior(res: IdentificationResult) -> plt.Figure:
     ax.hlines(y, res.ci95[0] / ref, res.ci95[1] / ref, color="C0", lw=3,
               label="posterior 95 %")
     ax.plot(res.mean / ref, y, "k|", ms=10, label="posterior mean")
-    ax.set_yticks(y, [a or n for n, a in zip(res.names, res.aliases)], fontsize=7)
+    ax.set_yticks(y, [parameter_label(n, a) for n, a in zip(res.names, res.aliases)],
+                  fontsize=7)
     kit.finish_axes(ax, "value / centre of the prior range", title="posterior against prior",
                     legend=7)
     fig.tight_layout()
@@ -181,7 +184,9 @@ def _plot_residuals(res: IdentificationResult) -> plt.Figure:
     ax.bar(x, d.sigma_hat, 0.27, label="estimated error std")
     ax.bar(x + 0.27, d.noise_stated, 0.27, label="stated logger noise")
     ax.set_xticks(x, res.sensor_ids, rotation=60, fontsize=7)
-    kit.finish_axes(ax, None, "m/s2", "residual against the estimated error", legend=7)
+    kit.finish_axes(ax, None, "m/s2", "residual against the estimated error")
+    # beside the bars, not over them (their heights differ from run to run)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.tight_layout()
     return fig
 
@@ -226,10 +231,22 @@ def _info_table(res: IdentificationResult) -> pd.DataFrame:
                                    res.log_likelihood] + list(res.noise_std_m_s2)})
 
 
+def _info_block(res: IdentificationResult, page: bool = False) -> Block:
+    """The run details with each number in its quantity's digits; ``page``: the keys in
+    words (the xlsx keeps them as keys)."""
+    df = _info_table(res)
+    n_s = len(res.sensor_ids)
+    per_row = [None] * 4 + [numbers.RATIO] + [numbers.ACCELERATION] * n_s
+    if page:
+        df["key"] = (["run", "vehicle model", "particles", "seed", "log-likelihood"]
+                     + [f"noise std at {s} (m/s²)" for s in res.sensor_ids])
+    return Block(df, quantities={"key": None, "value": per_row})
+
+
 def write_xlsx(res: IdentificationResult, path: Path, truth: dict | None = None) -> Path:
     """``report.xlsx``: parameters, progressive, axle_forces, acceleration, info."""
     return kit.write_xlsx(path, {"parameters": parameter_block(res, truth),
-                                 **_history_tables(res), "info": _info_table(res)})
+                                 **_history_tables(res), "info": _info_block(res)})
 
 
 _TITLES = {"ess.png": "Effective sample size", "prior_posterior.png": "Posterior against prior",
@@ -267,7 +284,7 @@ def render_html(res: IdentificationResult, pngs: dict[str, bytes],
     fit = ([kit.Section("How far to trust it", [kit.paragraph(res.diagnostics.verdict)])]
            if res.diagnostics is not None else [])
     body = [*fit, kit.Section("Parameters", [_parameters_html(res, truth), *method]),
-            *figures, kit.Section("Run details", [kit.html_table(_info_table(res))])]
+            *figures, kit.Section("Run details", [kit.html_table(_info_block(res, page=True))])]
     return kit.page(f"identification {res.run_id}", body,
                     heading=f"Vehicle identification, run {res.run_id}, "
                             f"Model-{res.vehicle_model}",

@@ -50,6 +50,7 @@ nav.toc{font-size:.9em;margin:1em 0 2em} nav.toc ol{margin:.2em 0;padding-left:1
 nav.toc>ol{columns:2;column-gap:3em} nav.toc li{break-inside:avoid}
 nav.toc a{color:#1f6fb5;text-decoration:none} td.text,th.text{text-align:left}
 table.wide{display:block;overflow-x:auto;max-width:100%}
+details>summary{cursor:pointer;color:#1f6fb5;font-size:.9em;margin:.4em 0}
 """
 
 
@@ -255,6 +256,14 @@ def _cell_text(v, q, float_format: str | None, na_rep: str) -> str:
 def paragraph(text: str, css_class: str | None = None) -> str:
     cls = f' class="{css_class}"' if css_class else ""
     return f"<p{cls}>{escape(text)}</p>"
+
+
+def folded(summary: str, html_text: str, rows: int, at: int = 40) -> str:
+    """``html_text`` (a table of ``rows`` rows) folded under a one-line ``summary`` that opens
+    it when it has more than ``at`` rows (the xlsx has it whole either way)."""
+    if rows <= at:
+        return html_text
+    return f"<details><summary>{escape(summary)}</summary>{html_text}</details>"
 
 
 def bullet_list(items: Iterable[str]) -> str:

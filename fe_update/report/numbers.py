@@ -138,8 +138,18 @@ def header(label: str, q: Quantity | None) -> str:
     return f"{label} ({unit})" if unit else label
 
 
+def with_word(key: str, word: str) -> str:
+    """``key`` with ``word`` put before its unit suffix, so that the column keeps its quantity:
+    ``with_word("deck.E_Pa", "lower")`` -> ``deck.E lower_Pa`` (shown ``deck.E lower (GPa)``)."""
+    m = _UNIT_SUFFIX.search(str(key))
+    cut = m.start() if m else len(str(key))
+    return f"{str(key)[:cut]} {word}{str(key)[cut:]}"
+
+
+_UNIT_SUFFIX = re.compile(r"(_(Hz|hz|pct|Pa|N_m|Ns_m|kg_m3|kg_m2|kg|kmh|m_s2|s|N|m)|, s| Hz)$")
+
+
 def label_of(key: str) -> str:
     """A column key without its unit suffix, words apart: ``measured_Hz`` -> ``measured``."""
-    text = re.sub(r"(_(Hz|hz|pct|Pa|N_m|Ns_m|kg_m3|kg_m2|kg|kmh|m_s2|s|N|m)|, s| Hz)$", "",
-                  str(key))
+    text = _UNIT_SUFFIX.sub("", str(key))
     return text.replace("_", " ").strip()

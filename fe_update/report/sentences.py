@@ -157,6 +157,13 @@ def vehicle_parameter_name(name: str) -> str:
     return label
 
 
+def parameter_label(name: str, alias: str) -> str:
+    """A parameter in words with its thesis symbol where it has one: ``front suspension
+    stiffness kv1``, ``front unsprung mass`` (its alias is its own name)."""
+    words = vehicle_parameter_name(name)
+    return f"{words} {alias}" if alias and alias != name else words
+
+
 def _other_parameters_sentence(res) -> str | None:
     rows = [f"{vehicle_parameter_name(n)} "
             f"{value_with_unit(res.mean[i], numbers.quantity_of(n))} ± "

@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from fe_update.report import deck3d, kit, numbers
+from fe_update.report.update_xlsx import measured_numbers
 from fe_update.updating.calibrate import CalibrationResult
 from fe_update.updating.design import to_coded
 from fe_update.updating.objective import FrequencyObjective
@@ -53,15 +54,16 @@ def frequency_comparison(res: CalibrationResult) -> plt.Figure:
     return fig
 
 
-def _heatmap(ax, mac: np.ndarray, fe_hz: np.ndarray, meas_hz: np.ndarray, title: str):
+def _heatmap(ax, mac: np.ndarray, fe_hz: np.ndarray, meas_hz: np.ndarray, title: str,
+             meas_numbers: np.ndarray):
     im = ax.imshow(mac, vmin=0, vmax=1, cmap="Blues", aspect="auto")
     for (i, j), v in np.ndenumerate(mac):
         ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=7,
                 color="white" if v > 0.6 else "black")
     ax.set_xticks(range(len(fe_hz)), [f"{j + 1}\n{_hz(f)}" for j, f in enumerate(fe_hz)],
                   fontsize=7)
-    ax.set_yticks(range(len(meas_hz)), [f"{i + 1}: {_hz(f)} Hz" for i, f in enumerate(meas_hz)],
-                  fontsize=8)
+    ax.set_yticks(range(len(meas_hz)), [f"{n}: {_hz(f)} Hz" for n, f in
+                                        zip(meas_numbers, meas_hz)], fontsize=8)
     ax.set_xlabel("FE vertical/torsion mode (number, Hz)")
     ax.set_ylabel("measured mode")
     ax.set_title(title)
@@ -73,10 +75,11 @@ def mac_matrix(res: CalibrationResult) -> plt.Figure:
     c = res.calibration
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     kit.panel_margins(fig, left=1.3, right=0.5, bottom=0.8, wspace=1.4)
+    meas_numbers = measured_numbers(res)
     _heatmap(axes[0], c.mac_matrix_initial, c.initial_fe_hz, res.measured.frequencies_hz,
-             "MAC, initial model")
+             "MAC, initial model", meas_numbers)
     im = _heatmap(axes[1], c.mac_matrix_updated, c.updated_fe_hz, res.measured.frequencies_hz,
-                  "MAC, updated model")
+                  "MAC, updated model", meas_numbers)
     fig.colorbar(im, ax=axes, shrink=0.8, label="MAC")
     return fig
 

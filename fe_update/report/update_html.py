@@ -13,7 +13,12 @@ import pandas as pd
 from fe_update.report import kit, numbers
 from fe_update.report.kit import Block, Section
 from fe_update.report.sentences import parameter_name, update_summary
-from fe_update.report.update_xlsx import mac_block, parameters_table, report_tables
+from fe_update.report.update_xlsx import (
+    mac_block,
+    parameters_table,
+    report_tables,
+    summary_block,
+)
 from fe_update.updating.calibrate import CalibrationResult
 
 _CAPTIONS = {
@@ -74,11 +79,14 @@ def _sections(res: CalibrationResult, pngs: dict[str, bytes], vtu: list[str]) ->
         Section("Mode shapes at the sensors and MAC", [fig("mode_shapes"), fig("mac_matrix")], [
             Section("MAC, updated model", [kit.html_table(mac_block(t["mac"], None))]),
             Section("MAC, initial model", [kit.html_table(mac_block(t["mac_initial"], None))])]),
-        Section("Run details", [kit.html_table(t["summary"]), notes]),
+        Section("Run details", [kit.html_table(summary_block(res, notes=False)), notes]),
         Section("Sequential response-surface rounds", [kit.html_table(t["rounds"])]),
         Section("Response surfaces", [fig("response_surfaces")], [
             Section("Surface statistics", [kit.html_table(t["rs_statistics"])]),
-            Section("Coefficients (coded units)", [kit.html_table(t["rs_coefficients"])])]),
+            Section("Coefficients (coded units)", [kit.folded(
+                f"{len(t['rs_coefficients'])} rows: show (also in report.xlsx, sheet "
+                "rs_coefficients)", kit.html_table(t["rs_coefficients"]),
+                len(t["rs_coefficients"]))])]),
         Section("Genetic algorithm", [fig("ga_convergence")]),
         Section("Design points", [kit.html_table(t["design"])]),
     ]

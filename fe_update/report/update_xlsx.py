@@ -32,13 +32,31 @@ def summary_table(res: CalibrationResult) -> pd.DataFrame:
         ("FE runs", c.n_forward_runs),
         ("FE vertical modes offered to the pairing", res.n_fe_modes),
         ("paired modes", len(c.measured_hz)),
-        ("max |frequency error| initial, %", float(np.max(np.abs(c.initial_errors_pct)))),
-        ("max |frequency error| updated, %", float(np.max(np.abs(c.updated_errors_pct)))),
-        ("min MAC updated", float(np.min(c.updated_mac))),
+        (_MAX_ERROR_INITIAL, float(np.max(np.abs(c.initial_errors_pct)))),
+        (_MAX_ERROR_UPDATED, float(np.max(np.abs(c.updated_errors_pct)))),
+        (_MIN_MAC, float(np.min(c.updated_mac))),
         ("seed", res.options.seed),
     ]
     rows += [(f"note {i + 1}", n) for i, n in enumerate(c.notes)]
     return pd.DataFrame(rows, columns=["item", "value"]).astype({"value": object})
+
+
+_MAX_ERROR_INITIAL = "max |frequency error| initial, %"
+_MAX_ERROR_UPDATED = "max |frequency error| updated, %"
+_MIN_MAC = "min MAC updated"
+#: the summary's rows that are quantities (the others are text and counts)
+_SUMMARY_QUANTITIES = {_MAX_ERROR_INITIAL: numbers.PERCENT,
+                       _MAX_ERROR_UPDATED: numbers.PERCENT, _MIN_MAC: numbers.MAC}
+
+
+def summary_block(res: CalibrationResult, notes: bool = True) -> Block:
+    """The summary with its numbers in their quantities' digits (``notes=False``: without the
+    notes' rows, for a page that gives the notes as paragraphs)."""
+    df = summary_table(res)
+    if not notes:
+        df = df[~df["item"].str.startswith("note ")].reset_index(drop=True)
+    return Block(df, quantities={"item": None, "value": [_SUMMARY_QUANTITIES.get(i)
+                                                         for i in df["item"]]})
 
 
 def parameters_table(res: CalibrationResult) -> pd.DataFrame:
@@ -68,7 +86,7 @@ def design_table(res: CalibrationResult) -> pd.DataFrame:
         for i, k in enumerate(d.keys):
             df[k] = d.natural[:, i]
         for i, k in enumerate(d.keys):
-            df[f"{k} (coded)"] = d.coded[:, i]
+            df[f"{numbers.label_of(k)} (coded)"] = d.coded[:, i]
         for m in range(r.responses_hz.shape[1]):
             df[f"f{m + 1}_Hz"] = r.responses_hz[:, m]
             df[f"MAC{m + 1}"] = r.response_mac[:, m]
@@ -108,9 +126,9 @@ def rounds_table(res: CalibrationResult) -> pd.DataFrame:
     for r in res.calibration.rounds:
         row = {"round": r.index + 1}
         for i, k in enumerate(r.design.keys):
-            row[f"{k} lower"] = r.lower[i]
-            row[f"{k} upper"] = r.upper[i]
-            row[f"{k} optimum"] = r.optimum[i]
+            for word, values in (("lower", r.lower), ("upper", r.upper),
+                                 ("optimum", r.optimum)):
+                row[numbers.with_word(k, word)] = values[i]
         for m in range(len(r.fe_hz)):
             row[f"f{m + 1} surrogate_Hz"] = r.predicted_hz[m]
             row[f"f{m + 1} FE_Hz"] = r.fe_hz[m]
@@ -146,8 +164,17 @@ def mac_table(res: CalibrationResult, which: str) -> pd.DataFrame:
     mac = c.mac_matrix_updated if which == "updated" else c.mac_matrix_initial
     fe_hz = c.updated_fe_hz if which == "updated" else c.initial_fe_hz
     cols = [f"FE {j + 1} ({f:.3f} Hz)" for j, f in enumerate(fe_hz)]
-    idx = [f"measured {i + 1} ({f:.3f} Hz)" for i, f in enumerate(res.measured.frequencies_hz)]
+    numbers = measured_numbers(res)
+    idx = [f"measured {n} ({f:.3f} Hz)" for n, f in zip(numbers, res.measured.frequencies_hz)]
     return pd.DataFrame(mac, index=idx, columns=cols)
+
+
+def measured_numbers(res: CalibrationResult) -> np.ndarray:
+    """The numbers (1-based, as the workbook's or OMA's modes) of the measured modes the
+    updating used (``res.measured``, in its order)."""
+    choice = getattr(res, "mode_choice", None)
+    n = len(res.measured.frequencies_hz)
+    return (np.asarray(choice.used) if choice is not None else np.arange(n)) + 1
 
 
 def report_tables(res: CalibrationResult) -> dict[str, pd.DataFrame]:
@@ -171,6 +198,7 @@ def write_xlsx(res: CalibrationResult, path: str | os.PathLike) -> Path:
     tables = report_tables(res)
     sheets = {name: tables[name] for name in SHEETS if name != "mac"}
     sheets["parameters"] = parameter_block(res)
+    sheets["summary"] = summary_block(res)
     sheets["mac"] = [mac_block(tables["mac"], "updated model"),
                      mac_block(tables["mac_initial"], "initial model")]
     return kit.write_xlsx(path, sheets)

@@ -94,3 +94,14 @@ def test_figures_drawn_in_workers_equal_those_drawn_here():
         parallel = r.results()
     assert list(parallel) == ["f3", "f5", "f8"]
     assert parallel == kit.render_figures(jobs, workers=1)
+
+
+def test_long_tables_fold_under_one_line():
+    """A table of more than 40 rows opens from a one-line summary; a short one is shown as
+    it is (reference: the rows counted by hand)."""
+    long_table = kit.html_table(pd.DataFrame({"k": range(41)}))
+    folded = kit.folded("41 rows: show", long_table, 41)
+    assert folded.startswith("<details><summary>41 rows: show</summary><table")
+    assert folded.endswith("</table></details>") and long_table in folded
+    short = kit.html_table(pd.DataFrame({"k": range(40)}))
+    assert kit.folded("40 rows", short, 40) == short

@@ -44,3 +44,16 @@ def test_html_headers_carry_units_and_xlsx_keeps_full_precision(tmp_path):
     assert ws["C2"].value == 0.000931906 and ws["C2"].number_format == "0.00"
     assert ws["D2"].value == 2.28812345e10 and ws["D2"].number_format == "0.000E+00"
     assert ws["A2"].number_format == "0"
+
+
+@pytest.mark.parametrize("key, word, out, shown", [
+    ("deck.E_Pa", "lower", "deck.E lower_Pa", "deck.E lower (GPa)"),
+    ("bearings.vertical_N_m", "optimum", "bearings.vertical optimum_N_m",
+     "bearings.vertical optimum (MN/m)"),
+    ("ratio", "upper", "ratio upper", "ratio upper"),
+])
+def test_a_word_goes_before_the_unit_suffix(key, word, out, shown):
+    """Reference: the keys written by hand. A header read "bearings.vertical N m lower" (as if
+    N·m) when the word followed the unit suffix."""
+    assert numbers.with_word(key, word) == out
+    assert numbers.header(numbers.label_of(out), numbers.quantity_of(out)) == shown

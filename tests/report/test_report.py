@@ -52,7 +52,8 @@ def test_xlsx_sheets_agree_with_the_updated_model_file(update_result):
                                atol=1e-12)
     mac = pd.read_excel(paths["xlsx"], sheet_name="mac", header=1, index_col=0,
                         engine="openpyxl", nrows=len(res.measured.frequencies_hz))
-    paired = mac.to_numpy()[freqs["mode"] - 1, freqs["FE mode updated"] - 1]
+    row_of = {int(label.split()[1]): r for r, label in enumerate(mac.index)}  # "measured 3 (..)"
+    paired = mac.to_numpy()[[row_of[m] for m in freqs["mode"]], freqs["FE mode updated"] - 1]
     np.testing.assert_allclose(paired, freqs["MAC updated"], rtol=1e-12)
     np.testing.assert_allclose(paired, toml["updated"]["mac"], rtol=1e-12)
     n_gen = res.options.ga.generations + 1
