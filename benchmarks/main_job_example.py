@@ -67,7 +67,7 @@ def timed_job(label: str, argv: list[str]) -> float:
         stage = json.loads(lines[-1]) if lines else {}
     except json.JSONDecodeError:
         stage = {}
-    if not stage and done.returncode not in (0, 3):
+    if done.returncode not in (0, 3):
         print(done.stderr[-2000:], file=sys.stderr)
     print(f"{label:40s} {wall:7.1f} s wall {cpu:7.1f} s CPU  (identification "
           f"{stage.get('identify_s', float('nan')):.1f} s; exit code {done.returncode})")
@@ -79,7 +79,7 @@ def main(argv=None) -> int:
     ap.add_argument("--workbook", default=str(ROOT / "field_data" / "example_bridge.xlsx"))
     ap.add_argument("--model", default=str(ROOT / "models" / "example_bridge.toml"))
     args = ap.parse_args(argv)
-    base = [args.workbook, "--model", args.model]
+    base = [str(Path(args.workbook).resolve()), "--model", str(Path(args.model).resolve())]
     wall = timed_job("main job, default identification", base)
     ref = timed_job("main job, today's method (bootstrap)", [*base, "--method", "bootstrap"])
     print(f"default / today's: {wall / ref:.2f}   target: <= {TARGET_S:g} s "

@@ -24,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # run as a script from a checkout (the package is not installed)
     sys.path.insert(0, str(ROOT))
 
+from fe_update.cli import seed as seed_arg
 from fe_update.workbook import (
     FieldWorkbook,
     Record,
@@ -71,7 +72,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--samples", type=int, default=30_000)
     parser.add_argument("--sensors", type=int, default=12)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=seed_arg, default=0)
     parser.add_argument(
         "--example", action="store_true", help="read field_data/example_bridge.xlsx instead"
     )

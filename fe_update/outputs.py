@@ -273,7 +273,11 @@ def _stage(target: _Target) -> Path:
     try:
         if target.kind == "folder":
             tmp = temp_folder_beside(target.path, prefix=f".{name}.tmp-")
-            (tmp / MARKER).write_text(_MARKER_TEXT, encoding="utf-8")
+            try:
+                (tmp / MARKER).write_text(_MARKER_TEXT, encoding="utf-8")
+            except BaseException:
+                shutil.rmtree(tmp, ignore_errors=True)
+                raise
             return tmp
         return temp_file_beside(target.path, prefix=f".{name}.tmp-")
     except OSError as exc:

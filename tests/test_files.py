@@ -39,3 +39,18 @@ def test_model_workbook_and_output_folder_follow_the_umask(umask, tmp_path):
         (tmp / "r.txt").write_text("x")
     assert _mode(model) == _mode(book) == _mode(plain_file) == 0o666 & ~umask
     assert _mode(tmp_path / "out") == _mode(plain_dir) == 0o777 & ~umask
+
+
+def test_a_refused_chmod_leaves_no_temporary_file(tmp_path, monkeypatch):
+    """A file system that refuses chmod (vfat, some network mounts): the model and the
+    workbook are still written, with the file system's own modes, and no temporary file is
+    left beside them (reference: the folder's listing)."""
+    def refuse(*_):
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "fchmod", refuse)
+    monkeypatch.setattr(os, "chmod", refuse)
+    save_model(load_model(os.path.join(ROOT, "models", "example_bridge.toml")),
+               tmp_path / "m.toml")
+    atomic_save(tmp_path / "w.xlsx", lambda b: b.create_sheet("s").append(["a"]))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.toml", "w.xlsx"]

@@ -17,6 +17,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from fe_update.cli import seed as seed_arg
 from fe_update.identify.studies import STUDIES, StudyCase, run_study
 
 
@@ -28,7 +29,7 @@ def main(argv=None) -> int:
     p.add_argument("--study", nargs="+", choices=sorted(STUDIES), default=list(STUDIES))
     p.add_argument("--particles", type=int, default=None,
                    help="particles of both methods (default: each method's own)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed_arg, default=0)
     return run_guarded(run, p.parse_args(argv))
 
 

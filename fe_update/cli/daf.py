@@ -44,8 +44,6 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    if args.seed is not None and args.seed < 0:
-        raise InputError(f"--seed {args.seed}: expected an integer >= 0")
     if args.samples is not None and args.samples < 1:
         raise InputError(f"--samples {args.samples}: expected an integer >= 1")
     if args.jobs is not None and args.jobs < 1:

@@ -108,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs
     from fe_update.report.identify import write_report
+    from fe_update.report.sentences import symbol
     from fe_update.workbook import read_workbook
 
     options = _options(args)
@@ -143,8 +144,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"identified {len(res.names)} parameters of the truck of run {res.run_id} "
           f"({options.method}, {options.particles} particles); report in {out}")
     for i, n in enumerate(res.names):
-        symbol = f" ({res.aliases[i]})" if res.aliases[i] != n else ""
-        print(f"  {n}{symbol}: {res.mean[i]:.5g} +- {res.std[i]:.3g} "
+        sym = symbol(n, res.aliases[i])
+        print(f"  {n}{f' ({sym})' if sym else ''}: {res.mean[i]:.5g} +- {res.std[i]:.3g} "
               f"[{res.ci95[0, i]:.5g}, {res.ci95[1, i]:.5g}]")
     if res.diagnostics is not None:
         print(res.diagnostics.verdict)

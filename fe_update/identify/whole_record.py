@@ -192,14 +192,20 @@ def diagnostics(target: RecordTarget, theta_mean: np.ndarray, theta_samples: np.
                           target.autocorrelation(r), mean_pred, band, not bad, verdict)
 
 
+#: estimated error over the stated logger noise beyond which the fit sentence names model
+#: error (below it, the error is the logger's, to the estimate's scatter)
+MODEL_ERROR_X = 1.5
+
+
 def _verdict(bad, misfit, excess, ids) -> str:
     worst = int(np.argmax(misfit))
     if not bad:
         return (f"The model fits the record: the residual RMS is at most "
                 f"{100 * misfit.max():.0f} % of the record's RMS (sensor {ids[worst]}). The "
-                f"estimated error is {_range(excess)} x the stated logger noise: the rest is "
-                f"model error (bridge model, road survey), which the error model carries into "
-                f"the posterior's spread.")
+                f"estimated error is {_range(excess)} x the stated logger noise"
+                + (": the rest is model error (bridge model, road survey), which the error "
+                   "model carries into the posterior's spread." if excess.min() > MODEL_ERROR_X
+                   else "."))
     listed = ", ".join(f"{s} ({100 * misfit[ids.index(s)]:.0f} %)" for s in bad)
     return (f"The model does not fit the record at {listed}: the residual there is more than "
             f"half of the measured signal, so the parameters below are the best this model "

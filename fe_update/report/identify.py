@@ -17,6 +17,7 @@ from fe_update.report.kit import Block
 from fe_update.report.sentences import (
     identification_summary,
     parameter_label,
+    symbol,
     value_with_unit,
     vehicle_parameter_name,
 )
@@ -60,7 +61,7 @@ def parameter_block(res: IdentificationResult, truth: dict | None = None) -> Blo
 
 def _parameters_html(res: IdentificationResult, truth: dict | None) -> str:
     df = parameter_table(res, truth)
-    df["alias"] = [a if a != n else "" for n, a in zip(df["parameter"], df["alias"])]
+    df["alias"] = [symbol(n, a) for n, a in zip(df["parameter"], df["alias"])]
     per_row = [numbers.quantity_of(n) or numbers.RATIO for n in df["parameter"]]
     cols = [c for c in ("alias", "status", *_PER_ROW[:4], "cov_pct", *_PER_ROW[4:],
                         "error_pct") if c in df]
@@ -224,23 +225,25 @@ def _history_tables(res: IdentificationResult) -> dict[str, pd.DataFrame]:
     return out
 
 
-def _info_table(res: IdentificationResult) -> pd.DataFrame:
-    return pd.DataFrame({"key": ["run", "vehicle_model", "particles", "seed", "log_likelihood"]
-                         + [f"noise_std_m_s2_{s}" for s in res.sensor_ids],
-                         "value": [res.run_id, res.vehicle_model, res.n_particles, res.seed,
-                                   res.log_likelihood] + list(res.noise_std_m_s2)})
+def _info_rows(res: IdentificationResult) -> list[tuple[str, str, object, object]]:
+    """The run details: (key, words, value, quantity) per row."""
+    rows = [("run", "run", res.run_id, None),
+            ("vehicle_model", "vehicle model", res.vehicle_model, None),
+            ("particles", "particles", res.n_particles, None),
+            ("seed", "seed", res.seed, None),
+            ("log_likelihood", "log-likelihood", res.log_likelihood, numbers.RATIO)]
+    rows += [(f"noise_std_m_s2_{s}", f"noise std at {s} (m/s²)", v, numbers.ACCELERATION)
+             for s, v in zip(res.sensor_ids, res.noise_std_m_s2)]
+    return rows
 
 
 def _info_block(res: IdentificationResult, page: bool = False) -> Block:
     """The run details with each number in its quantity's digits; ``page``: the keys in
     words (the xlsx keeps them as keys)."""
-    df = _info_table(res)
-    n_s = len(res.sensor_ids)
-    per_row = [None] * 4 + [numbers.RATIO] + [numbers.ACCELERATION] * n_s
-    if page:
-        df["key"] = (["run", "vehicle model", "particles", "seed", "log-likelihood"]
-                     + [f"noise std at {s} (m/s²)" for s in res.sensor_ids])
-    return Block(df, quantities={"key": None, "value": per_row})
+    rows = _info_rows(res)
+    df = pd.DataFrame({"key": [r[1] if page else r[0] for r in rows],
+                       "value": pd.Series([r[2] for r in rows], dtype=object)})
+    return Block(df, quantities={"key": None, "value": [r[3] for r in rows]})
 
 
 def write_xlsx(res: IdentificationResult, path: Path, truth: dict | None = None) -> Path:

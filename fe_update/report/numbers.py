@@ -59,14 +59,17 @@ MAC = Quantity("", 3, "fixed")
 RATIO = Quantity("", 4)
 COUNT = Quantity("", 0, "int")
 
-#: column-key suffixes (the project's unit convention) -> quantity, first match wins
-_SUFFIXES = (
-    (r"(_|\s|^)(Hz|hz)$", FREQUENCY), (r"(_pct|%|\bpct)$", PERCENT), (r"_Pa$", MODULUS),
-    (r"_N_m$", STIFFNESS), (r"_Ns_m$", DAMPING_COEFF), (r"_kg$", MASS),
+#: unit suffixes of column keys (the project's unit convention) -> quantity, first match
+#: wins; the match is what :func:`label_of` cuts off and :func:`with_word` writes before
+_UNITS = (
+    (r"(_|\s|^)(Hz|hz)$", FREQUENCY), (r"(_pct|,?\s*%|\s*\bpct)$", PERCENT),
+    (r"_Pa$", MODULUS), (r"_N_m$", STIFFNESS), (r"_Ns_m$", DAMPING_COEFF), (r"_kg$", MASS),
     (r"_kg_m3$", DENSITY), (r"_kg_m2$", AREA_MASS), (r"_kmh$", SPEED_KMH),
     (r"_m_s2$", ACCELERATION), (r"(_|, )s$", TIME), (r"_N$", FORCE), (r"_m$", LENGTH),
-    (r"^MAC|MAC\d*$|^MAC ", MAC),
 )
+_UNIT_SUFFIX = re.compile("|".join(f"(?:{p})" for p, _ in _UNITS))
+#: column-key patterns -> quantity, first match wins
+_SUFFIXES = (*_UNITS, (r"^MAC|MAC\d*$|^MAC ", MAC))
 
 
 def quantity_of(key: str, values=None) -> Quantity | None:
@@ -145,8 +148,6 @@ def with_word(key: str, word: str) -> str:
     cut = m.start() if m else len(str(key))
     return f"{str(key)[:cut]} {word}{str(key)[cut:]}"
 
-
-_UNIT_SUFFIX = re.compile(r"(_(Hz|hz|pct|Pa|N_m|Ns_m|kg_m3|kg_m2|kg|kmh|m_s2|s|N|m)|, s| Hz)$")
 
 
 def label_of(key: str) -> str:

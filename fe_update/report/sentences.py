@@ -157,11 +157,17 @@ def vehicle_parameter_name(name: str) -> str:
     return label
 
 
+def symbol(name: str, alias: str) -> str:
+    """A parameter's thesis symbol (``kv1``), or "" where it has none (its alias is empty or
+    its own name)."""
+    return alias if alias and alias != name else ""
+
+
 def parameter_label(name: str, alias: str) -> str:
     """A parameter in words with its thesis symbol where it has one: ``front suspension
-    stiffness kv1``, ``front unsprung mass`` (its alias is its own name)."""
+    stiffness kv1``, ``front unsprung mass``."""
     words = vehicle_parameter_name(name)
-    return f"{words} {alias}" if alias and alias != name else words
+    return f"{words} {symbol(name, alias)}".rstrip()
 
 
 def _other_parameters_sentence(res) -> str | None:

@@ -87,9 +87,9 @@ def design_table(res: CalibrationResult) -> pd.DataFrame:
             df[k] = d.natural[:, i]
         for i, k in enumerate(d.keys):
             df[f"{numbers.label_of(k)} (coded)"] = d.coded[:, i]
-        for m in range(r.responses_hz.shape[1]):
-            df[f"f{m + 1}_Hz"] = r.responses_hz[:, m]
-            df[f"MAC{m + 1}"] = r.response_mac[:, m]
+        for m, n in enumerate(_paired_numbers(res)):
+            df[f"f{n}_Hz"] = r.responses_hz[:, m]
+            df[f"MAC{n}"] = r.response_mac[:, m]
         frames.append(df)
     return pd.concat(frames, ignore_index=True)
 
@@ -97,9 +97,9 @@ def design_table(res: CalibrationResult) -> pd.DataFrame:
 def coefficients_table(res: CalibrationResult) -> pd.DataFrame:
     rows = []
     for r in res.calibration.rounds:
-        for m, s in enumerate(r.surface_stats):
+        for n, s in zip(_paired_numbers(res), r.surface_stats):
             for t, b, se, p in zip(s.terms, s.coef, s.se, s.p_values):
-                rows.append({"round": r.index + 1, "mode": m + 1, "term (coded units)": t,
+                rows.append({"round": r.index + 1, "mode": n, "term (coded units)": t,
                              "coefficient_Hz": b, "std_error_Hz": se, "p_value": p})
     return pd.DataFrame(rows)
 
@@ -107,8 +107,8 @@ def coefficients_table(res: CalibrationResult) -> pd.DataFrame:
 def statistics_table(res: CalibrationResult) -> pd.DataFrame:
     rows = []
     for r in res.calibration.rounds:
-        for m, s in enumerate(r.surface_stats):
-            rows.append({"round": r.index + 1, "mode": m + 1, "n_points": s.n_points,
+        for n, s in zip(_paired_numbers(res), r.surface_stats):
+            rows.append({"round": r.index + 1, "mode": n, "n_points": s.n_points,
                          "n_terms": s.n_terms, "dof": s.dof, "R2": s.r2, "R2_adjusted": s.adj_r2,
                          "R2_predicted": s.pred_r2, "PRESS_Hz2": s.press, "RMSE_Hz": s.rmse,
                          "note": s.note})
@@ -129,9 +129,9 @@ def rounds_table(res: CalibrationResult) -> pd.DataFrame:
             for word, values in (("lower", r.lower), ("upper", r.upper),
                                  ("optimum", r.optimum)):
                 row[numbers.with_word(k, word)] = values[i]
-        for m in range(len(r.fe_hz)):
-            row[f"f{m + 1} surrogate_Hz"] = r.predicted_hz[m]
-            row[f"f{m + 1} FE_Hz"] = r.fe_hz[m]
+        for m, n in enumerate(_paired_numbers(res)):
+            row[f"f{n} surrogate_Hz"] = r.predicted_hz[m]
+            row[f"f{n} FE_Hz"] = r.fe_hz[m]
         row["max |surrogate error| %"] = float(np.max(np.abs(r.surrogate_error_pct)))
         row["validation max rel. error %"] = 100.0 * r.validation_max_rel_error
         row["objective surrogate"] = r.objective_surrogate
@@ -169,12 +169,15 @@ def mac_table(res: CalibrationResult, which: str) -> pd.DataFrame:
     return pd.DataFrame(mac, index=idx, columns=cols)
 
 
+def _paired_numbers(res: CalibrationResult) -> np.ndarray:
+    """The numbers of the paired modes, in the order of the responses and surfaces."""
+    return res.calibration.measured_index + 1
+
+
 def measured_numbers(res: CalibrationResult) -> np.ndarray:
-    """The numbers (1-based, as the workbook's or OMA's modes) of the measured modes the
+    """The numbers (the modes sheet's, or 1, 2, ... for OMA) of the measured modes the
     updating used (``res.measured``, in its order)."""
-    choice = getattr(res, "mode_choice", None)
-    n = len(res.measured.frequencies_hz)
-    return (np.asarray(choice.used) if choice is not None else np.arange(n)) + 1
+    return res.measured.mode_numbers
 
 
 def report_tables(res: CalibrationResult) -> dict[str, pd.DataFrame]:

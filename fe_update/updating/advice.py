@@ -113,8 +113,8 @@ def _best_extra_mode(rows: np.ndarray, S: np.ndarray, candidates, j: int, sigma:
 def _mode_advice(key, m, std, sens: FESensitivity, measured_unused) -> str:
     name = f"{sens.descriptions[m]} (FE {sens.frequencies_hz[m]:.2f} Hz)"
     if m in measured_unused:
-        k, f_meas = measured_unused[m]
-        return (f"{key}: add measured mode {k + 1} ({f_meas:.3f} Hz, {name}) to the objective: "
+        number, f_meas = measured_unused[m]
+        return (f"{key}: add measured mode {number} ({f_meas:.3f} Hz, {name}) to the objective: "
                 f"its linearised std would drop to {100 * std:.2f} %")
     grid = np.abs(sens.grid_shapes[m])
     at = sens.grid_xy[int(np.argmax(grid))]
@@ -137,8 +137,9 @@ def advise(cal, space, sens: FESensitivity, measured_unused: dict,
            rows: np.ndarray | None = None, can_rerun_auto: bool = False) -> Advice:
     """The advice for every parameter the calibration ``cal`` leaves unidentifiable.
 
-    ``sens`` is :func:`fe_sensitivity` at the optimum; ``measured_unused`` maps an FE mode index to (measured index, frequency) of a measured
-    mode that pairs with it but is not in the objective; ``rows`` the Fisher rows used (the
+    ``sens`` is :func:`fe_sensitivity` at the optimum; ``measured_unused`` maps an FE mode
+    index to (number, frequency) of a measured mode that pairs with it but is not in the
+    objective; ``rows`` the Fisher rows used (the
     identifiability's frequency and shape rows; default its S).
     """
     ident = cal.identifiability

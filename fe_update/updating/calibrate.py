@@ -132,8 +132,8 @@ class Calibration:
     rounds: tuple[Round, ...]
     best_round: int
     converged: bool
-    measured_index: np.ndarray        # (n_pair,) each paired mode's index among all measured
-    #                                   modes (calibrate's ``numbers``; mode i + 1)
+    measured_index: np.ndarray        # (n_pair,) the paired modes' numbers - 1 (calibrate's
+    #                                   mode_numbers: the modes sheet's, or 1, 2, ...)
     measured_hz: np.ndarray           # (n_pair,)
     measured_shapes: np.ndarray       # (n_pair, n_sensors)
     initial_pairing: ModePairing
@@ -310,17 +310,18 @@ def _run_round(r: int, lo, hi, forward, space, options, shapes_meas, objective,
 
 def calibrate(forward: Forward, space: ParameterSpace, measured_hz: np.ndarray,
               measured_shapes: np.ndarray, options: CalibrationOptions | None = None,
-              weights: np.ndarray | None = None, numbers: np.ndarray | None = None
+              weights: np.ndarray | None = None, mode_numbers: np.ndarray | None = None
               ) -> Calibration:
     """Update ``space``'s parameters so the forward frequencies match the measured ones.
 
     measured_hz (n_measured,), measured_shapes (n_measured, n_sensors) at the sensors the
     forward returns shapes for. Measured modes that do not pair (MAC < threshold) at the
     initial values are left out; fewer paired modes than parameters is an InputError.
-    numbers (n_measured,) int: each given mode's index among all measured modes (default
-    0, 1, ...), by which the notes and ``measured_index`` name it (a mode is "mode i + 1").
+    mode_numbers (n_measured,) int: the given modes' numbers (default 1, 2, ...), by which
+    the notes name them; ``measured_index`` is the paired modes' numbers - 1.
     """
-    numbers = np.arange(len(measured_hz)) if numbers is None else np.asarray(numbers)
+    numbers = (np.arange(1, len(measured_hz) + 1) if mode_numbers is None
+               else np.asarray(mode_numbers, int))
     options = options or CalibrationOptions()
     notes = []
     if options.center_points > 1:
@@ -333,7 +334,7 @@ def calibrate(forward: Forward, space: ParameterSpace, measured_hz: np.ndarray,
     pairing, init_fe_hz = _initial_pairing(cached, space, measured_shapes, options.mac_threshold,
                                            uses_shapes)
     for i in pairing.unpaired_measured:
-        notes.append(f"measured mode {numbers[i] + 1} ({measured_hz[i]:.3f} Hz) has no FE "
+        notes.append(f"measured mode {numbers[i]} ({measured_hz[i]:.3f} Hz) has no FE "
                      f"partner at MAC ≥ {options.mac_threshold} and is left out of the "
                      "objective")
     meas_idx, _ = paired_indices(pairing)
@@ -378,7 +379,7 @@ def _assemble(space, rounds, best, converged, cached, pairing, init_fe_hz, measu
         keys=space.keys, lower=np.asarray(space.lower, float),
         upper=np.asarray(space.upper, float), initial=np.asarray(space.initial, float),
         updated=best.optimum, rounds=tuple(rounds), best_round=best.index, converged=converged,
-        measured_index=numbers[meas_idx], measured_hz=measured_hz[meas_idx],
+        measured_index=numbers[meas_idx] - 1, measured_hz=measured_hz[meas_idx],
         measured_shapes=measured_shapes[meas_idx], initial_pairing=pairing,
         initial_hz=initial_hz, updated_hz=updated_hz,
         initial_errors_pct=100.0 * objective.relative_errors(initial_hz),
@@ -416,9 +417,11 @@ def _shape_jacobian(best: Round, objective: ModalObjective) -> np.ndarray | None
 @dataclass(frozen=True, eq=False)
 class MeasuredData:
     """Measured modes used as the target: frequencies (n_modes,), shapes (n_modes, n_sensors)
-    at ``sensor_xy`` (n_sensors, 2), where they came from ("modes sheet" or "OMA"), and
-    their damping ratios (n_modes,; nan where not measured), which the updating does not
-    use (the identification's bridge does, by default: ``--bridge-damping``)."""
+    at ``sensor_xy`` (n_sensors, 2), where they came from ("modes sheet" or "OMA"), their
+    damping ratios (n_modes,; nan where not measured), which the updating does not use (the
+    identification's bridge does, by default: ``--bridge-damping``), and their numbers
+    (n_modes,) int: the ``mode`` column of the modes sheet (None: 1, 2, ... as for OMA), by
+    which every table, figure and note names them."""
 
     frequencies_hz: np.ndarray
     shapes: np.ndarray
@@ -426,6 +429,13 @@ class MeasuredData:
     sensor_xy: np.ndarray
     source: str
     damping_ratios: np.ndarray | None = None
+    numbers: np.ndarray | None = None
+
+    @property
+    def mode_numbers(self) -> np.ndarray:
+        """(n_modes,) int, 1-based: ``numbers``, or 1, 2, ... when not given."""
+        n = len(self.frequencies_hz)
+        return np.arange(1, n + 1) if self.numbers is None else np.asarray(self.numbers, int)
 
 
 @dataclass(frozen=True, eq=False)
@@ -489,7 +499,8 @@ def measured_modes(workbook, use_oma: bool = False, guide=None) -> MeasuredData:
         m = workbook.modes
         return MeasuredData(np.asarray(m.frequencies_hz, float), np.asarray(m.shapes, float),
                             tuple(m.sensor_ids), _sensor_positions(workbook, m.sensor_ids),
-                            "sheet 'modes'", np.asarray(m.damping_ratios, float))
+                            "sheet 'modes'", np.asarray(m.damping_ratios, float),
+                            np.asarray(m.mode_numbers, int))
     if workbook.ambient is None:
         raise InputError(f"{workbook.path}: no modal data: the workbook has no 'modes' sheet "
                          "and no 'ambient' record; add one of them")
@@ -560,8 +571,9 @@ def mesh_correction_note(choice) -> str:
             "calibrated model file at its own mesh gives the uncorrected values")
 
 
-def _mode_notes(choice) -> list[str]:
-    return [f"measured mode {r['index'] + 1} ({r['frequency_hz']:.3f} Hz) is not in the "
+def _mode_notes(choice, numbers: np.ndarray) -> list[str]:
+    """A note per measured mode left out of the objective (numbers: the modes' numbers)."""
+    return [f"measured mode {numbers[r['index']]} ({r['frequency_hz']:.3f} Hz) is not in the "
             f"objective: {r['reason']}" for r in choice.rows if not r["used"]]
 
 
@@ -580,7 +592,7 @@ def _advice(model, space, cal, meas, choice, n_jobs):
             shape = meas.shapes[r["index"]] / np.linalg.norm(meas.shapes[r["index"]])
             mac = (sens.sensor_shapes @ shape) ** 2
             if mac.max() >= 0.8:
-                unused[int(np.argmax(mac))] = (r["index"], r["frequency_hz"])
+                unused[int(np.argmax(mac))] = (meas.mode_numbers[r["index"]], r["frequency_hz"])
     can_rerun = choice.setting != "auto" and choice.auto_count > len(choice.used)
     return advise(cal, space, sens, unused, rows=cal.identifiability.rows,
                   can_rerun_auto=can_rerun)
@@ -614,8 +626,9 @@ def update_bridge_model(model: BridgeModel, workbook, *, workbook_name: str,
     if order.size == 0:
         raise InputError(f"{workbook.path}: none of the {meas.frequencies_hz.size} measured "
                          f"modes ({meas.source}) is usable: " + "; ".join(
-                             f"mode {r['index'] + 1}: {r['reason']}" for r in choice.rows))
-    notes = _mode_notes(choice)
+                             f"mode {meas.mode_numbers[r['index']]}: {r['reason']}"
+                             for r in choice.rows))
+    notes = _mode_notes(choice, meas.mode_numbers)
     if setting != "auto" and len(order) < int(setting):
         notes.append(f"{setting} modes requested but only {len(order)} measured; all are used")
     forward = FEForward(model, space.keys, meas.sensor_xy, choice.n_fe_needed, n_jobs=n_jobs,
@@ -624,14 +637,15 @@ def update_bridge_model(model: BridgeModel, workbook, *, workbook_name: str,
         forward = MeshCorrectedForward(forward, choice.mesh_factors(choice.n_fe_needed))
         notes.append(mesh_correction_note(choice))
     cal = calibrate(forward, space, meas.frequencies_hz[order], meas.shapes[order], options,
-                    numbers=order)
+                    mode_numbers=meas.mode_numbers[order])
     cal = _with_notes(cal, notes)
     require_finite("model updating", "the FE runs or the response surfaces overflowed; check "
                    "the [update] bounds and the measured modes", updated_parameters=cal.updated,
                    updated_frequencies_hz=cal.updated_hz, updated_mac=cal.updated_mac)
     measured = MeasuredData(meas.frequencies_hz[order], meas.shapes[order], meas.sensor_ids,
                             meas.sensor_xy, meas.source,
-                            None if meas.damping_ratios is None else meas.damping_ratios[order])
+                            None if meas.damping_ratios is None else meas.damping_ratios[order],
+                            meas.mode_numbers[order])
     stamp = timestamp or datetime.now(UTC).isoformat(timespec="seconds")
     return CalibrationResult(
         calibration=cal, measured=measured, initial_model=model,

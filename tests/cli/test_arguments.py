@@ -38,3 +38,18 @@ def test_negative_seed_is_one_line_naming_the_option(entry, argv, capsys, tmp_pa
     assert err.startswith("error: ") and "\n" not in err and "Traceback" not in err
     assert "--seed" in err and ">= 0" in err
     assert not out.exists()
+
+
+def test_the_identify_command_module_loads_without_the_identification():
+    """``update_model.py`` builds its parser from ``fe_update.cli.identify``; the
+    identification and its report load only when a run is identified (the parser took 3.7 s
+    when they loaded with it). Reference: ``sys.modules`` of a fresh interpreter."""
+    import subprocess
+    import sys
+
+    code = ("import sys; import fe_update.cli.main_job as m; m.build_parser(); "
+            "print(sorted(k for k in sys.modules if k.startswith(('fe_update.identify', "
+            "'fe_update.report', 'matplotlib'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=ROOT).stdout.strip()
+    assert out == "[]"

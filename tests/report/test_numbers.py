@@ -57,3 +57,16 @@ def test_a_word_goes_before_the_unit_suffix(key, word, out, shown):
     N·m) when the word followed the unit suffix."""
     assert numbers.with_word(key, word) == out
     assert numbers.header(numbers.label_of(out), numbers.quantity_of(out)) == shown
+
+
+@pytest.mark.parametrize("key", ["measured_Hz", "x Hz", "error_pct", "max |error| %",
+                                 "change pct", "deck.E_Pa", "k_N_m", "c_Ns_m", "m_kg",
+                                 "rho_kg_m3", "mu_kg_m2", "v_kmh", "a_m_s2", "t_s", "t, s",
+                                 "F_N", "L_m"])
+def test_the_word_keeps_every_suffix_quantity(key):
+    """Every unit suffix of the key convention (one per quantity, written by hand): the key
+    with a word added names the same quantity, and its label is the key's label and the
+    word."""
+    out = numbers.with_word(key, "lower")
+    assert numbers.quantity_of(out) == numbers.quantity_of(key) != numbers.RATIO
+    assert numbers.label_of(out) == numbers.label_of(key) + " lower"

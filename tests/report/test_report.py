@@ -74,8 +74,8 @@ def test_design_sheet_responses_are_the_tracked_fe_frequencies(update_result):
     modes = modal_analysis(with_values(res.initial_model, {k: row[k] for k in keys}), 12)
     vertical = modes.frequencies_hz[[i for i, d in enumerate(modes.descriptions)
                                      if d.startswith(("vertical", "torsion"))]]
-    for m in range(len(res.calibration.measured_hz)):
-        assert np.min(np.abs(vertical - row[f"f{m + 1}_Hz"])) < 1e-9 * row[f"f{m + 1}_Hz"]
+    for n in res.calibration.measured_index + 1:  # columns named by mode number
+        assert np.min(np.abs(vertical - row[f"f{n}_Hz"])) < 1e-9 * row[f"f{n}_Hz"]
 
 
 def test_html_opens_with_summary_sentences_then_contents(update_result):
@@ -144,3 +144,22 @@ def test_deck_figures_draw_each_modes_fe_partner(example_update):
         assert mac == pytest.approx(c.updated_mac[m], abs=1e-6), m
         title = shapes[f"mode_{c.measured_index[m] + 1}_3d"].title
         assert f"calibrated FE {format_value(c.updated_hz[m], FREQUENCY)} Hz" in title, title
+
+
+def test_run_details_give_the_notes_once_and_the_closing_line_names_every_output(
+        update_result):
+    """The page's Run details table leaves the notes to the paragraphs below it (they were
+    written twice); the terminal's closing line names every top-level entry the update wrote
+    (reference: the paths the writer returns, a file or the folder above it)."""
+    from fe_update.cli.update import written_line
+    from fe_update.report.update_xlsx import summary_block, summary_table
+
+    res, paths = update_result
+    n_notes = len(res.calibration.notes)
+    assert n_notes >= 1
+    assert len(summary_block(res, notes=False).frame) == len(summary_table(res)) - n_notes
+    out = paths["model"].parent
+    line = written_line(res, out)
+    listed = set(line.split("(", 1)[1].rstrip(")").split(", "))
+    written = {p.relative_to(out).parts for p in paths.values()}  # what the writer wrote
+    assert listed == {parts[0] + ("/" if len(parts) > 1 else "") for parts in written}

@@ -37,6 +37,24 @@ def test_axle_mass_sentence_takes_the_identified_axle_mass():
                            "mass identified, with the weighed axle load as a constraint)")
 
 
+def test_axle_mass_sentence_with_one_axle_mass_identified_says_how():
+    """Front axle mass identified (6100 kg, std 61), rear only its sprung mass (11 000 kg,
+    std 220) with its unsprung mass fixed at 900 kg: 6.10 t ± 1.00 %, 11.9 t ± 1.85 % (220 /
+    11 900), and the sentence names the fixed unsprung mass (reference: by hand)."""
+    names = ("front_axle_mass_kg", "rear_sprung_mass_kg")
+    mean, std = np.array([6100.0, 11000.0]), np.array([61.0, 220.0])
+    res = dataclasses.replace(_identification_result(), names=names, aliases=("", ""),
+                              mean=mean, std=std, ci95=np.vstack([mean - std, mean + std]),
+                              prior_lower=0.5 * mean, prior_upper=1.5 * mean,
+                              fixed={"rear_unsprung_mass_kg": 900.0},
+                              history_mean=np.tile(mean, (400, 1)),
+                              history_std=np.tile(std, (400, 1)))
+    assert identification_summary(res)[0].startswith(
+        "The truck's front axle carries 6.10 t ± 1.00 % and its rear axle 11.9 t ± 1.85 % "
+        "(± one standard deviation; sprung mass identified, unsprung mass at its nominal "
+        "value)")
+
+
 def test_parameter_sentence_names_changes_and_unidentifiable_ones():
     rows = [{"key": "deck.E_Pa", "change_pct": -12.0, "identifiable": True,
              "linearised_std_pct": 1.2},
