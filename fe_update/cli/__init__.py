@@ -53,7 +53,9 @@ def seed(text: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = OneLineParser(prog="fe-update", description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="fe-update", description=(
+        "Bridge field tests to a calibrated FE model, and the vehicles that cross it: one "
+        "command per task (python update_model.py runs the whole job)."))
     sub = parser.add_subparsers(dest="command", required=True)
     for module_name in dict.fromkeys(SUBCOMMANDS.values()):  # each module registers once
         importlib.import_module(module_name).register(sub)

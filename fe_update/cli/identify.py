@@ -27,7 +27,7 @@ IDENTIFY_DIVERGED = ("the filter's passages or weights overflowed; check the rec
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("identify", help="identify the test truck's parameters from a "
-                              "run's bridge accelerations (particle filter)")
+                              "run's bridge accelerations (tempered SMC, or the thesis's particle filter)")
     p.add_argument("workbook", metavar="WORKBOOK.xlsx", help="field-test workbook with runs")
     p.add_argument("--model", required=True, metavar="CALIBRATED.toml",
                    help="bridge model file (the calibrated one)")
@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     from fe_update.budget import require
     from fe_update.cli import about
     from fe_update.cli.checks import check_runs_on_deck, check_sensors_on_deck, identify_estimate
-    from fe_update.identify.workbook_runs import identify_workbook_run, select_run
+    from fe_update.identify.workbook_runs import check_band, identify_workbook_run, select_run
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs
     from fe_update.report.identify import write_report
@@ -123,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
     model = load_model(args.model)
     check_sensors_on_deck(wb.path, wb.sensors, model, args.model)
     check_runs_on_deck(wb, model, args.model, [run])
+    check_band(options, wb, [run])
     require(identify_estimate(wb, run, options, model.geometry.total_length_m, args.modes))
     progress = TerminalProgress(quiet=args.quiet)  # after the inputs are known to be good
     progress.stage(f"FE modes of the bridge ({args.modes or 'up to the record cut-off'})")

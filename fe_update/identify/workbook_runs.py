@@ -90,6 +90,22 @@ def with_workbook_band(options: IdentifyOptions, test_info) -> IdentifyOptions:
     return options.model_copy(update={"measurement": band})
 
 
+def check_band(options: IdentifyOptions, wb, runs) -> None:
+    """The analysis band (command line, else ``test_info``) lies below the Nyquist frequency
+    of every run in ``runs``: one line naming where the edge was set, before any work."""
+    band, given = with_workbook_band(options, wb.test_info).measurement, options.measurement
+    for run in runs:
+        fs = run.record.sampling_rate_hz
+        for key, flag in (("highpass_hz", "--highpass-hz"), ("lowpass_hz", "--lowpass-hz")):
+            value = getattr(band, key)
+            if value is None or value < 0.5 * fs:
+                continue
+            where = flag if getattr(given, key) is not None else \
+                f"{wb.path}: sheet 'test_info' {key}"
+            raise InputError(f"{where} = {value:g} Hz: expected below the Nyquist frequency "
+                             f"{0.5 * fs:g} Hz of run {run.run_id!r} (sampled at {fs:g} Hz)")
+
+
 def select_run(wb, run_id: str | None):
     """The run ``run_id`` of the workbook (the first one when None)."""
     if not wb.runs:

@@ -269,7 +269,9 @@ _CAPTIONS = {
 }
 _SMC_CAPTIONS = {
     "progressive_estimates.png": "Posterior mean ± 2 std of each parameter along the "
-                                 "tempering (the record's weight grows from 0 to 1).",
+                                 "tempering: the record's weight grows from 0 to the "
+                                 "learning rate (1 where the model fits; below 1 where its "
+                                 "frequency bands disagree, see 'What it assumed').",
     "ess.png": "Effective sample size before each resampling of the tempered SMC.",
 }
 

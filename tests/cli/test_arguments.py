@@ -53,3 +53,18 @@ def test_the_identify_command_module_loads_without_the_identification():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, cwd=ROOT).stdout.strip()
     assert out == "[]"
+
+
+@pytest.mark.parametrize("flag", ["--lowpass-hz", "--highpass-hz"])
+def test_a_band_edge_above_nyquist_is_one_line_before_any_work(flag, capsys, tmp_path):
+    """The example's records are sampled at 100 Hz, so no band edge can reach 50 Hz (found
+    by a new user: ``--lowpass-hz 80`` gave a traceback after 7 s, exit 1). Reference: the
+    sampling rate on the workbook's runs sheet."""
+    out = tmp_path / "out"
+    rc = _exit_code(main, ["identify", WORKBOOK, "--model", MODEL, "--out", str(out), flag,
+                           "80"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert err.startswith("error: ") and "\n" not in err and "Traceback" not in err
+    assert f"{flag} = 80 Hz" in err and "Nyquist frequency 50 Hz" in err
+    assert not out.exists()
