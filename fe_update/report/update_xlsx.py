@@ -136,7 +136,7 @@ def rounds_table(res: CalibrationResult) -> pd.DataFrame:
         row["validation max rel. error %"] = 100.0 * r.validation_max_rel_error
         row["objective surrogate"] = r.objective_surrogate
         row["objective FE"] = r.objective_fe
-        row["step / range"] = r.step
+        row["step / range"] = r.step if np.isfinite(r.step) else np.nan  # round 1: no step
         row["converged"] = r.converged
         row.update({f"time {k}, s": v for k, v in r.timings_s.items()})
         rows.append(row)

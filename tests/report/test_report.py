@@ -163,3 +163,17 @@ def test_run_details_give_the_notes_once_and_the_closing_line_names_every_output
     listed = set(line.split("(", 1)[1].rstrip(")").split(", "))
     written = {p.relative_to(out).parts for p in paths.values()}  # what the writer wrote
     assert listed == {parts[0] + ("/" if len(parts) > 1 else "") for parts in written}
+
+
+def test_the_first_round_has_no_step(update_result):
+    """The step is the optimum's move from the previous round: round 1 has none, so its cell
+    is empty (it read 'inf'); later rounds give a finite fraction of the range."""
+    from fe_update.report import kit
+    from fe_update.report.update_xlsx import rounds_table
+
+    res, _ = update_result
+    table = rounds_table(res)
+    steps = table["step / range"].to_numpy(float)
+    assert len(steps) >= 2
+    assert np.isnan(steps[0]) and np.all(np.isfinite(steps[1:]))
+    assert ">inf<" not in kit.html_table(table)
