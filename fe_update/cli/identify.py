@@ -27,7 +27,8 @@ IDENTIFY_DIVERGED = ("the filter's passages or weights overflowed; check the rec
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("identify", help="identify the test truck's parameters from a "
-                              "run's bridge accelerations (tempered SMC, or the thesis's particle filter)")
+                              "run's bridge accelerations (tempered SMC, or the thesis's "
+                              "particle filter)")
     p.add_argument("workbook", metavar="WORKBOOK.xlsx", help="field-test workbook with runs")
     p.add_argument("--model", required=True, metavar="CALIBRATED.toml",
                    help="bridge model file (the calibrated one)")

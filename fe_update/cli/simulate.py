@@ -31,7 +31,8 @@ def register(subparsers) -> None:
     )
     p.add_argument("scenario", help="scenario TOML (see docs/vbi-scenario-keys.md)")
     p.add_argument("--out", required=True, help="output folder (created; replaced if exists)")
-    p.add_argument("--seed", type=cli_seed, default=None, help="roughness seed (overrides road.seed)")
+    p.add_argument("--seed", type=cli_seed, default=None,
+                   help="roughness seed (overrides road.seed)")
     p.add_argument(
         "--samples",
         type=int,
