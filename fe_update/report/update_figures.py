@@ -13,7 +13,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from fe_update.report import deck3d, kit, numbers
-from fe_update.report.update_xlsx import measured_numbers
 from fe_update.updating.calibrate import CalibrationResult
 from fe_update.updating.design import to_coded
 from fe_update.updating.objective import FrequencyObjective
@@ -75,7 +74,7 @@ def mac_matrix(res: CalibrationResult) -> plt.Figure:
     c = res.calibration
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     kit.panel_margins(fig, left=1.3, right=0.5, bottom=0.8, wspace=1.4)
-    meas_numbers = measured_numbers(res)
+    meas_numbers = res.measured.mode_numbers
     _heatmap(axes[0], c.mac_matrix_initial, c.initial_fe_hz, res.measured.frequencies_hz,
              "MAC, initial model", meas_numbers)
     im = _heatmap(axes[1], c.mac_matrix_updated, c.updated_fe_hz, res.measured.frequencies_hz,

@@ -164,20 +164,14 @@ def mac_table(res: CalibrationResult, which: str) -> pd.DataFrame:
     mac = c.mac_matrix_updated if which == "updated" else c.mac_matrix_initial
     fe_hz = c.updated_fe_hz if which == "updated" else c.initial_fe_hz
     cols = [f"FE {j + 1} ({f:.3f} Hz)" for j, f in enumerate(fe_hz)]
-    numbers = measured_numbers(res)
-    idx = [f"measured {n} ({f:.3f} Hz)" for n, f in zip(numbers, res.measured.frequencies_hz)]
+    idx = [f"measured {n} ({f:.3f} Hz)" for n, f in zip(res.measured.mode_numbers,
+                                                         res.measured.frequencies_hz)]
     return pd.DataFrame(mac, index=idx, columns=cols)
 
 
 def _paired_numbers(res: CalibrationResult) -> np.ndarray:
     """The numbers of the paired modes, in the order of the responses and surfaces."""
     return res.calibration.measured_index + 1
-
-
-def measured_numbers(res: CalibrationResult) -> np.ndarray:
-    """The numbers (the modes sheet's, or 1, 2, ... for OMA) of the measured modes the
-    updating used (``res.measured``, in its order)."""
-    return res.measured.mode_numbers
 
 
 def report_tables(res: CalibrationResult) -> dict[str, pd.DataFrame]:
