@@ -2,7 +2,8 @@
 
 Identifies modes from the workbook's ``ambient`` sheet (SSI-cov with automatic selection,
 FDD cross-check) and prints a table. With ``--model`` the FE modes of the model guide the
-frequency band and are paired with the identified ones by MAC at the sensors. ``--json``
+frequency band and are paired with the identified ones by MAC at the sensors, among the FE
+modes within 25 % in frequency (as ``update`` pairs them). ``--json``
 writes ``{"frequencies_hz", "damping_ratios", "sensor_ids", "shapes", ...}``; ``--plots``
 writes the stabilisation diagram and the singular-value plot into a folder of their own
 (replaced as a whole, like ``--out``). Both are checked before any work and written to
@@ -22,6 +23,8 @@ from fe_update.finite import require_finite
 #: FE modes computed per identified mode asked for (lateral / longitudinal ones are invisible)
 FE_MODES_PER_MODE = 2
 MIN_FE_MODES = 10
+#: most FE modes computed to reach the top of the band
+MAX_FE_MODES = 160
 #: highest frequency of an FE guide mode, as a fraction of the sampling rate
 ANTIALIAS_FRACTION = 0.4
 
@@ -48,11 +51,20 @@ def _write_report(wb, result, pairing, fe, folder) -> None:
     write_report(result, sensor_xy, folder, pairing, fe)
 
 
-def _fe_modes(model_path: str, sensors, n_modes: int):
+def _fe_modes(model, sensors, n_modes: int, up_to_hz: float):
+    """The lowest FE modes of ``model``, at least ``n_modes`` and as many as reach
+    ``up_to_hz`` (doubling the count, at most MAX_FE_MODES or the model's DOFs allow), and
+    their vertical shapes at the sensors (n_modes, n_sensors)."""
     from fe_update.fe import modal_analysis
-    from fe_update.model import load_model
+    from fe_update.fe.size import reduced_dofs
 
-    modes = modal_analysis(load_model(model_path), n_modes=n_modes)
+    most = max(1, min(MAX_FE_MODES, reduced_dofs(model) - 2))
+    n = min(n_modes, most)
+    while True:
+        modes = modal_analysis(model, n_modes=n)
+        if modes.frequencies_hz[-1] >= up_to_hz or n >= most:
+            break
+        n = min(2 * n, most)
     xy = np.array([[s.x_m, s.y_m] for s in sensors], dtype=float).reshape(-1, 2)
     return modes, modes.vertical_at(xy)
 
@@ -76,15 +88,21 @@ def _payload(result, pairing, fe) -> dict:
     return out
 
 
-def _print_table(result, pairing) -> None:
-    print(f"{'mode':>4}  {'f Hz':>8}  {'zeta %':>6}  {'MPC':>5}  {'f FDD Hz':>8}  "
-          f"{'FE mode':>7}  {'MAC':>5}")
+def _print_table(result, pairing, fe) -> None:
+    head = f"{'mode':>4}  {'f Hz':>8}  {'zeta %':>6}  {'MPC':>5}  {'f FDD Hz':>8}"
+    if pairing is not None:
+        head += f"  {'FE mode':>7}  {'FE f Hz':>8}  {'MAC':>5}  FE shape"
+    print(head)
     for i, (f, z, mpc, f_fdd) in enumerate(zip(result.frequencies_hz, result.damping_ratios,
                                                result.mpc, result.fdd_frequencies_hz)):
+        line = f"{i + 1:>4}  {f:>8.3f}  {100 * z:>6.2f}  {mpc:>5.3f}  {f_fdd:>8.3f}"
         fe_i = -1 if pairing is None else pairing.fe_index_of(i)
-        fe_txt = f"{fe_i + 1:>7}  {pairing.mac[i, fe_i]:>5.3f}" if fe_i >= 0 else \
-            f"{'-':>7}  {'-':>5}"
-        print(f"{i + 1:>4}  {f:>8.3f}  {100 * z:>6.2f}  {mpc:>5.3f}  {f_fdd:>8.3f}  {fe_txt}")
+        if fe_i >= 0:
+            line += (f"  {fe_i + 1:>7}  {fe.frequencies_hz[fe_i]:>8.3f}  "
+                     f"{pairing.mac[i, fe_i]:>5.3f}  {fe.descriptions[fe_i]}")
+        elif pairing is not None:
+            line += f"  {'-':>7}  {'-':>8}  {'-':>5}"
+        print(line)
 
 
 def _print_guide(result, guide) -> None:
@@ -105,16 +123,19 @@ def _fe_guide(args, wb):
     from fe_update.cli.checks import check_sensors_on_deck
     from fe_update.model import load_model
     from fe_update.oma.guided import fe_guide
+    from fe_update.oma.pairing import PAIRING_FREQ_WINDOW
 
     if not args.model:
         return None, None, None
-    check_sensors_on_deck(wb.path, wb.sensors, load_model(args.model), args.model)
+    model = load_model(args.model)
+    check_sensors_on_deck(wb.path, wb.sensors, model, args.model)
     n_fe = max(MIN_FE_MODES, FE_MODES_PER_MODE * (args.modes or 0))
+    # a logger's anti-alias filter leaves nothing above ~0.4 fs to identify; a mode there
+    # pairs with FE modes up to 1 / (1 - window) higher
+    top_hz = ANTIALIAS_FRACTION * wb.test_info.sampling_rate_hz
     with about(args.model):
-        fe, fe_shapes = _fe_modes(args.model, wb.sensors, n_fe)
-    # a logger's anti-alias filter leaves nothing above ~0.4 fs to identify
-    guide = fe_guide(fe.bridge.model, wb.sensor_xy, n_modes=fe.n_modes,
-                     max_hz=ANTIALIAS_FRACTION * wb.test_info.sampling_rate_hz)
+        fe, fe_shapes = _fe_modes(model, wb.sensors, n_fe, top_hz / (1 - PAIRING_FREQ_WINDOW))
+    guide = fe_guide(fe.bridge.model, wb.sensor_xy, n_modes=fe.n_modes, max_hz=top_hz)
     return fe, fe_shapes, guide
 
 
@@ -122,7 +143,7 @@ def run(args: argparse.Namespace) -> int:
     from fe_update.cli import about
     from fe_update.cli.checks import check_ambient_signal
     from fe_update.oma.identify import identify_modes, lowest_modes
-    from fe_update.oma.pairing import pair_modes
+    from fe_update.oma.pairing import PAIRING_FREQ_WINDOW, pair_modes
     from fe_update.outputs import RunOutputs
     from fe_update.report.oma import write_plots
     from fe_update.workbook import read_workbook
@@ -152,14 +173,16 @@ def run(args: argparse.Namespace) -> int:
     pairing = None
     if fe is not None:
         pairing = pair_modes(result.shapes, fe_shapes, measured_freqs=result.frequencies_hz,
-                             fe_freqs=fe.frequencies_hz)
+                             fe_freqs=fe.frequencies_hz, frequency_window=PAIRING_FREQ_WINDOW)
 
     print(f"{args.workbook}: {result.frequencies_hz.size} modes identified from "
           f"{wb.ambient.data.shape[1]} channels at {result.sampling_rate_hz:g} Hz "
           f"(SSI-cov, {result.block_rows} block rows, orders up to {result.max_order})")
-    _print_table(result, pairing)
+    _print_table(result, pairing, fe)
     if pairing is not None and pairing.unpaired_measured:
-        print("no FE partner (MAC < threshold): modes "
+        print(f"no FE partner within {100 * PAIRING_FREQ_WINDOW:g} % in frequency at MAC >= "
+              "0.8 among the FE modes up to "
+              f"{fe.frequencies_hz[-1]:.1f} Hz: modes "
               + ", ".join(str(i + 1) for i in pairing.unpaired_measured))
     if guide is not None:
         _print_guide(result, guide)

@@ -2,7 +2,9 @@
 
 The assignment is the one-to-one matching that maximises the total MAC (Hungarian algorithm,
 ``scipy.optimize.linear_sum_assignment``); pairs whose MAC is below the threshold are dropped,
-so a measured mode with no FE counterpart (or the reverse) is reported unpaired.
+so a measured mode with no FE counterpart (or the reverse) is reported unpaired. With a
+frequency window only pairs within it are candidates: at a dozen deck sensors the MAC cannot
+tell bending 4 from bending 8, and a model worth pairing against is not 25 % off.
 """
 
 from __future__ import annotations
@@ -13,6 +15,9 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from fe_update.fe.modal import mac_matrix
+
+#: a measured mode pairs only with FE modes within this relative frequency distance
+PAIRING_FREQ_WINDOW = 0.25
 
 
 @dataclass(frozen=True)
@@ -48,15 +53,19 @@ def pair_modes(
     measured_freqs=None,
     fe_freqs=None,
     mac_threshold: float = 0.8,
+    frequency_window: float | None = None,
 ) -> ModePairing:
     """Pair measured and FE modes by MAC.
 
     Args:
         measured_shapes: (n_measured, n_sensors) shapes at the sensors.
         fe_shapes: (n_fe, n_sensors) FE shapes at the same sensors, same column order.
-        measured_freqs, fe_freqs: optional (n_measured,), (n_fe,) frequencies (Hz), only used
-            for ``frequency_ratio``.
+        measured_freqs, fe_freqs: optional (n_measured,), (n_fe,) frequencies (Hz), used for
+            ``frequency_ratio`` and the window.
         mac_threshold: pairs with MAC below this are dropped (0..1).
+        frequency_window: when given (with both frequency arrays), a measured mode pairs only
+            with FE modes whose frequency is within this fraction of its own
+            (|f_measured / f_FE - 1| <= window); e.g. ``PAIRING_FREQ_WINDOW``.
 
     Returns:
         The complete :class:`ModePairing`.
@@ -71,8 +80,14 @@ def pair_modes(
     if not 0.0 <= mac_threshold <= 1.0:
         raise ValueError(f"mac_threshold {mac_threshold} must lie in [0, 1]")
     mac = mac_matrix(a, b)
-    rows, cols = linear_sum_assignment(mac, maximize=True)
-    keep = mac[rows, cols] >= mac_threshold
+    score = mac
+    if frequency_window is not None:
+        if measured_freqs is None or fe_freqs is None:
+            raise ValueError("frequency_window needs measured_freqs and fe_freqs")
+        ratio = np.asarray(measured_freqs, float)[:, None] / np.asarray(fe_freqs, float)[None, :]
+        score = np.where(np.abs(ratio - 1.0) <= frequency_window, mac, 0.0)
+    rows, cols = linear_sum_assignment(score, maximize=True)
+    keep = score[rows, cols] >= mac_threshold
     pairs = tuple(
         (int(r), int(c), float(mac[r, c])) for r, c in zip(rows[keep], cols[keep])
     )

@@ -26,6 +26,7 @@ import numpy as np
 
 from fe_update.model.access import refined_mesh
 from fe_update.oma.guided import FEGuide, fe_guide
+from fe_update.oma.pairing import PAIRING_FREQ_WINDOW, pair_modes
 
 #: fraction of the sampling rate below which modes from a record are trusted
 ANTIALIAS_FRACTION = 0.4
@@ -33,9 +34,6 @@ ANTIALIAS_FRACTION = 0.4
 REFINEMENT = 1.5
 #: FE vertical modes offered to the pairing beyond the measured count
 EXTRA_FE_MODES = 6
-#: a measured mode pairs only with FE modes within this relative frequency distance (MAC at a
-#: dozen sensors cannot tell bending 4 from bending 8; the initial model is not that far off)
-PAIRING_FREQ_WINDOW = 0.25
 
 
 @dataclass(frozen=True)
@@ -82,17 +80,10 @@ def deck_grid(model, n_x: int = 8, n_y: int = 5) -> np.ndarray:
 def pair_in_window(f_a, shapes_a, f_b, shapes_b, threshold: float,
                    window: float = PAIRING_FREQ_WINDOW) -> list[tuple[int, int, float]]:
     """One-to-one pairs (i, j, MAC) maximising the total MAC among mode pairs within
-    ``window`` in frequency (Hungarian method); pairs below ``threshold`` are dropped."""
-    from scipy.optimize import linear_sum_assignment
-
-    from fe_update.fe.modal import mac_matrix
-
-    mac = mac_matrix(shapes_a, shapes_b)
-    close = np.abs(np.asarray(f_a)[:, None] / np.asarray(f_b)[None, :] - 1) <= window
-    score = np.where(close, mac, 0.0)
-    rows, cols = linear_sum_assignment(-score)
-    return [(int(i), int(j), float(score[i, j])) for i, j in zip(rows, cols)
-            if score[i, j] >= threshold]
+    ``window`` in frequency (Hungarian method, :func:`fe_update.oma.pairing.pair_modes`);
+    pairs below ``threshold`` are dropped."""
+    return list(pair_modes(shapes_a, shapes_b, measured_freqs=f_a, fe_freqs=f_b,
+                           mac_threshold=threshold, frequency_window=window).pairs)
 
 
 def mesh_errors_pct(model, guide: FEGuide) -> np.ndarray:

@@ -150,3 +150,38 @@ def test_longitudinal_mode_not_reported(identified):
     assert lon
     for f in lon:
         assert np.all(np.abs(res.frequencies_hz / f - 1) > 0.005)
+
+
+def test_cli_pairs_each_mode_with_the_fe_mode_of_its_true_shape(tmp_path, capsys):
+    """Reference: ``field_data/example_bridge.truth.json`` (the TRUE bridge on a mesh twice
+    as fine). ``fe-update oma --model`` with the NOMINAL model pairs every identified mode
+    that matches a true vertical mode with the FE mode of the same family and order
+    ("vertical bending 2" with "vertical bending 2"), within 25 % in frequency: the window
+    keeps bending 2 (13.2 Hz) from an FE mode at 48.9 Hz whose shape looks alike at 12
+    sensors. Every such mode has a partner: the FE modes reach the top of the band."""
+    from fe_update.cli import main
+
+    book = ROOT / "field_data" / "example_bridge.xlsx"
+    out = tmp_path / "modes.json"
+    assert main(["oma", str(book), "--model", str(ROOT / "models" / "example_bridge.toml"),
+                 "--json", str(out)]) == 0
+    assert "no FE partner" not in capsys.readouterr().out
+    data = json.loads(out.read_text())
+    truth = json.loads(book.with_suffix(".truth.json").read_text())
+    t = truth["modes"]
+
+    class Identified:  # the fields _match reads
+        frequencies_hz = np.array(data["frequencies_hz"])
+        shapes = np.array(data["shapes"])
+
+    partner = {p["mode"]: p for p in data["fe_pairing"]}
+    checked = 0
+    for i in _visible(truth):
+        j = _match(Identified, truth, i)
+        if j < 0:
+            continue
+        assert j in partner, (t["descriptions"][i], Identified.frequencies_hz[j])
+        assert partner[j]["fe_description"] == t["descriptions"][i], (j, partner[j])
+        assert abs(Identified.frequencies_hz[j] / partner[j]["fe_frequency_hz"] - 1) <= 0.25
+        checked += 1
+    assert checked >= 8

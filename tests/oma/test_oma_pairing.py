@@ -31,3 +31,22 @@ def test_measured_mode_without_fe_counterpart_is_unpaired():
     assert p.unpaired_fe == (1,)
     assert p.mac.shape == (3, 3)
     assert p.mac[1].max() < 1e-12
+
+
+def test_frequency_window_keeps_a_mode_from_a_look_alike_far_away():
+    """Reference: by construction. At a few deck sensors a higher mode can look like a lower
+    one (here an exact copy of bending 2 at 3.5 x its frequency: MAC 1, against 0.99 for its
+    true partner, bending 2 with a little torsion). By MAC alone the measured mode pairs with
+    the copy; within a 25 % window it pairs with its partner, and the copy is left
+    unpaired."""
+    s = deck_shapes()
+    near = s["bending 2"] + 0.1 * s["torsion 1"]
+    measured = np.array([s["bending 1"], s["bending 2"]])
+    fe = np.array([s["bending 1"], near, s["bending 2"]])
+    f_meas, f_fe = [5.0, 14.0], [5.1, 14.6, 49.0]
+    assert [f for _, f, _ in pair_modes(measured, fe, measured_freqs=f_meas,
+                                        fe_freqs=f_fe).pairs] == [0, 2]
+    p = pair_modes(measured, fe, measured_freqs=f_meas, fe_freqs=f_fe, frequency_window=0.25)
+    assert [(m, f) for m, f, _ in p.pairs] == [(0, 0), (1, 1)]
+    assert p.unpaired_fe == (2,)
+    assert 0.98 < p.pairs[1][2] < 0.999
