@@ -13,7 +13,11 @@ An output folder is never a place that holds anything else of the user's: refuse
 ``--out`` that is a file, that is (or contains) the working folder, that holds one of the
 run's inputs, or whose parent cannot be written. A folder is replaced only when it is empty
 or was written by fe-update (it carries the marker file :data:`MARKER`); any other existing
-folder is refused, so that a mistyped ``--out`` cannot delete field data. An output file may
+folder is refused, so that a mistyped ``--out`` cannot delete field data. The marker names
+the command and option that wrote the folder (:func:`name_writer`), and only the same one
+replaces it (``update_model.py --out`` and ``fe-update update --out`` count as one): two
+stabilisation plots never replace a calibration report by a slip of the option. A marker
+without a writer (written before this rule) is replaced by any command. An output file may
 replace an earlier regular file, never an input, a folder or a device.
 
 Locks are ``flock`` locks on a file ``.<name>.fe-update-lock`` beside each target: the kernel
@@ -41,7 +45,38 @@ from fe_update.files import temp_file_beside, temp_folder_beside
 MARKER = ".fe-update-output"
 #: suffix of the lock file beside each output while a run holds it
 LOCK_SUFFIX = ".fe-update-lock"
-_MARKER_TEXT = "written by fe-update; this folder is replaced by the next run that writes here\n"
+_MARKER_TEXT = ("written by fe-update; this folder is replaced by the next run of the same "
+                "command that writes here\n")
+#: the marker's line that names its writer
+_WRITER_LINE = "writer: "
+#: writers that write the same folder (the main job is the update plus the identification)
+_SAME_WRITER = {"update_model.py --out": "fe-update update --out"}
+#: the command running (``fe-update oma``, ``update_model.py``; "" when not named)
+_WRITER = [""]
+
+
+def name_writer(command: str) -> None:
+    """Name the command that writes this run's outputs (the CLI does, once it is parsed)."""
+    _WRITER[0] = command
+
+
+def _writer(option: str) -> str:
+    """This run's writer of ``option`` ("" when the command is not named)."""
+    return f"{_WRITER[0]} {option}" if _WRITER[0] else ""
+
+
+def _same_writer(a: str, b: str) -> bool:
+    return _SAME_WRITER.get(a, a) == _SAME_WRITER.get(b, b)
+
+
+def _writer_of(folder: Path) -> str:
+    """The writer a folder's marker names ("" when it names none)."""
+    try:
+        lines = (folder / MARKER).read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError):
+        return ""
+    return next((ln[len(_WRITER_LINE):].strip() for ln in lines
+                 if ln.startswith(_WRITER_LINE)), "")
 
 
 def _is_within(path: Path, folder: Path) -> bool:
@@ -79,8 +114,9 @@ def check_output_folder(out: str | os.PathLike, inputs: Iterable[str | os.PathLi
     """The resolved output folder, or an InputError naming ``option`` and what is wrong.
 
     Refused: an existing file; the working folder or one of its parents; a folder holding one
-    of ``inputs``; an existing non-empty folder without the fe-update marker; a location
-    below a file or inside a folder that cannot be written.
+    of ``inputs``; an existing non-empty folder without the fe-update marker, or whose
+    marker names another writer (module docstring); a location below a file or inside a
+    folder that cannot be written.
     """
     given = Path(out)
     out = given.resolve()
@@ -92,6 +128,12 @@ def check_output_folder(out: str | os.PathLike, inputs: Iterable[str | os.PathLi
         raise InputError(f"{option} {given}: is an existing folder that fe-update did not "
                          "write; expected a new, empty or earlier fe-update output folder "
                          "(nothing in it was changed)")
+    if out.is_dir() and (out / MARKER).is_file():
+        earlier, now = _writer_of(out), _writer(option)
+        if earlier and now and not _same_writer(earlier, now):
+            raise InputError(f"{option} {given}: holds the output of '{earlier}', which "
+                             f"'{now}' does not replace; expected a new folder or an earlier "
+                             f"output of '{now}' (remove the folder to reuse its name)")
     return out
 
 
@@ -227,8 +269,10 @@ def _unreserve(target: _Target) -> None:
 
 
 def begin_run() -> None:
-    """A command starts (the command guard calls it): nothing published yet."""
+    """A command starts (the command guard calls it): nothing published yet, no writer
+    named."""
     _PUBLISHED.clear()
+    _WRITER[0] = ""
 
 
 def end_run() -> tuple[Path, ...]:
@@ -274,7 +318,10 @@ def _stage(target: _Target) -> Path:
         if target.kind == "folder":
             tmp = temp_folder_beside(target.path, prefix=f".{name}.tmp-")
             try:
-                (tmp / MARKER).write_text(_MARKER_TEXT, encoding="utf-8")
+                writer = _writer(target.option)
+                (tmp / MARKER).write_text(
+                    _MARKER_TEXT + (f"{_WRITER_LINE}{writer}\n" if writer else ""),
+                    encoding="utf-8")
             except BaseException:
                 shutil.rmtree(tmp, ignore_errors=True)
                 raise

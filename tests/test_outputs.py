@@ -290,3 +290,52 @@ def test_update_model_command_line_errors_are_one_line(capsys):
         main_job(["--particles", "many"])
     assert exc.value.code == 2
     assert "--particles" in _one_error_line(capsys)
+
+
+def _written_by(out: Path, writer: str, option: str = "--out") -> None:
+    from fe_update.outputs import begin_run, name_writer
+
+    begin_run()
+    name_writer(writer)
+    with staged_folder(out, option=option) as tmp:
+        (tmp / "report.html").write_text(writer)
+
+
+def test_only_the_command_that_wrote_a_folder_replaces_it(tmp_path):
+    """Reference: the marker rule (outputs module docstring). A calibration report is not
+    replaced by ``fe-update oma --plots``: one line naming both writers, the folder as it
+    was. The same command, and ``fe-update update`` for the main job's folder, replace it;
+    an older marker that names no writer is replaced by any command."""
+    from fe_update.outputs import begin_run, name_writer
+
+    out = tmp_path / "report"
+    _written_by(out, "update_model.py")
+    name_writer("fe-update oma")
+    with pytest.raises(InputError) as err:
+        check_output_folder(out, option="--plots")
+    msg = str(err.value)
+    assert "\n" not in msg and msg.startswith(f"--plots {out}: holds the output of "
+                                              "'update_model.py --out'")
+    assert "'fe-update oma --plots'" in msg
+    assert (out / "report.html").read_text() == "update_model.py"
+    _written_by(out, "fe-update update")  # the main job's folder, rewritten by update
+    assert (out / "report.html").read_text() == "fe-update update"
+    _written_by(out, "update_model.py")
+    assert (out / "report.html").read_text() == "update_model.py"
+    (out / MARKER).write_text("written by fe-update\n")  # a marker from before the rule
+    _written_by(out, "fe-update oma", "--plots")
+    assert (out / "report.html").read_text() == "fe-update oma"
+    begin_run()
+
+
+def test_oma_plots_refuses_a_calibration_report_folder(tmp_path, capsys):
+    """Reference: the CLI contract (exit 2, one line, nothing changed) on the case a new user
+    met: ``fe-update oma --plots`` aimed at the folder ``update_model.py`` wrote."""
+    out = tmp_path / "example_bridge"
+    _written_by(out, "update_model.py")
+    before = sorted(p.name for p in out.iterdir())
+    code = main(["oma", str(ROOT / "field_data" / "example_bridge.xlsx"), "--plots", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "holds the output of 'update_model.py --out'" in err[0]
+    assert sorted(p.name for p in out.iterdir()) == before
+    assert (out / "report.html").read_text() == "update_model.py"

@@ -156,8 +156,11 @@ def main(argv: list[str] | None = None) -> int:
     signal during the start-up is reported like one during the run)."""
 
     def parse_and_run(_) -> int:
+        from fe_update.outputs import name_writer
+
         args = build_parser().parse_args(argv)
         args.command_line = ["fe-update", *(sys.argv[1:] if argv is None else argv)]
+        name_writer(f"fe-update {args.command}")
         return run_with_limits(args.func, args)
 
     return run_guarded(parse_and_run, None)

@@ -213,7 +213,10 @@ def main(argv: list[str] | None = None) -> int:
     from fe_update.cli import run_guarded, run_with_limits
 
     def parse_and_run(_) -> int:
+        from fe_update.outputs import name_writer
+
         args = build_parser().parse_args(argv)
+        name_writer("update_model.py")
         args.command_line = ["python update_model.py",
                              *(sys.argv[1:] if argv is None else argv)]
         return run_with_limits(run, args)
