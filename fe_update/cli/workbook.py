@@ -19,8 +19,10 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "template", help="write a blank field-test workbook (.xlsx) with instructions"
     )
-    p.add_argument("out", metavar="OUT.xlsx", help="workbook to write")
-    p.add_argument("--force", action="store_true", help="overwrite OUT.xlsx if it exists")
+    p.add_argument("out", metavar="OUT.xlsx", help="workbook to write (missing folders are "
+                   "made)")
+    p.add_argument("--force", action="store_true", help="overwrite OUT.xlsx if it exists (a "
+                   "filled-in workbook is field data, so it is never replaced silently)")
     p.set_defaults(func=run_template)
 
     p = subparsers.add_parser(
@@ -39,8 +41,6 @@ def run_template(args: argparse.Namespace) -> int:
         raise InputError(f"{out}: expected a file name ending in .xlsx")
     if out.exists() and not out.is_dir() and not args.force:
         raise InputError(f"{out}: already exists; pass --force to overwrite it")
-    if not out.parent.is_dir() and not out.parent.is_file():
-        raise InputError(f"{out}: folder {str(out.parent)!r} does not exist")
     outputs = RunOutputs()
     outputs.file(out, "OUT.xlsx")  # a folder, a device, no writable parent: refused here
     with outputs.staged() as tmp:

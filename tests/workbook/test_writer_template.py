@@ -177,7 +177,6 @@ def test_cli_template(tmp_path, capsys):
     ("name", "message"),
     [
         ("t.csv", "{path}: expected a file name ending in .xlsx"),
-        ("missing/t.xlsx", "{path}: folder '{parent}' does not exist"),
     ],
 )
 def test_cli_template_bad_output_writes_nothing(name, message, tmp_path, capsys):
@@ -187,6 +186,15 @@ def test_cli_template_bad_output_writes_nothing(name, message, tmp_path, capsys)
     assert err == "error: " + message.format(path=path, parent=path.parent) + "\n"
     assert "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_cli_template_makes_missing_folders(tmp_path, capsys):
+    """Like every other output (fe_update.outputs): the missing folders of OUT.xlsx are made,
+    and nothing but the workbook is left in them (no temporary or lock file)."""
+    path = tmp_path / "field" / "2027-01" / "t.xlsx"
+    assert main(["template", str(path)]) == 0
+    assert openpyxl.load_workbook(path, read_only=True).sheetnames[0] == "instructions"
+    assert [p.name for p in path.parent.iterdir()] == ["t.xlsx"]
 
 
 @pytest.mark.parametrize("engine", ["openpyxl", "calamine"])
