@@ -16,6 +16,7 @@ from fe_update.report import kit, numbers
 from fe_update.report.kit import Block
 from fe_update.report.sentences import (
     identification_summary,
+    in_words,
     parameter_label,
     symbol,
     value_with_unit,
@@ -304,7 +305,9 @@ def _method_html(res: IdentificationResult, fixed: str) -> list[str]:
                               f"sampling. Held at nominal values: {fixed}.")]
     return [kit.paragraph(f"Tempered SMC over the whole record, {res.n_particles} particles, "
                           f"seed {res.seed}, {res.evaluations} simulated passages. Held: "
-                          f"{fixed}. What it assumed:"), kit.bullet_list(res.choices)]
+                          f"{fixed}. What it assumed:"),
+            kit.bullet_list([in_words(c, (*res.names, *res.fixed), res.aliases)
+                             for c in res.choices])]
 
 
 def figure_jobs(res: IdentificationResult) -> dict[str, tuple]:

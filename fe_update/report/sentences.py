@@ -6,6 +6,8 @@ Each ``*_summary`` returns three to six sentences; numbers follow the rules of
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from fe_update.report import numbers
@@ -168,6 +170,18 @@ def parameter_label(name: str, alias: str) -> str:
     stiffness kv1``, ``front unsprung mass``."""
     words = vehicle_parameter_name(name)
     return f"{words} {symbol(name, alias)}".rstrip()
+
+
+def in_words(text: str, names, aliases=()) -> str:
+    """``text`` with each parameter key of ``names`` (a whole word, e.g. ``rear_tyre_N_m``)
+    given in words by :func:`parameter_label` (``aliases`` their symbols, same order). The
+    identification's stated choices name parameters by key, as its JSON keeps them; the page
+    gives them in words. Longer keys first, so that no key is replaced inside another."""
+    symbols = dict(zip(names, aliases))
+    for name in sorted(names, key=len, reverse=True):
+        text = re.sub(rf"(?<![\w]){re.escape(name)}(?![\w])",
+                      lambda _m, n=name: parameter_label(n, symbols.get(n, "")), text)
+    return text
 
 
 def _other_parameters_sentence(res) -> str | None:

@@ -65,3 +65,20 @@ def test_parameter_sentence_names_changes_and_unidentifiable_ones():
     assert parameter_sentence(rows) == (
         "Deck E was lowered 12.00 % and girder E was raised 8.00 %; bearing vertical stiffness "
         "(raised 0.17 %) is not identifiable from these modes (linearised std 3.60 %).")
+
+
+def test_choices_name_parameters_in_words_on_the_page():
+    """Reference: the parameter words of the report (``parameter_label``) written out by
+    hand. A stated choice that names parameters by key (the survey-error note does) reads
+    in words; a key inside a longer key is not replaced; other words are left alone."""
+    from fe_update.report.sentences import in_words
+
+    names = ("rear_tyre_N_m", "front_suspension_N_m", "front_suspension_damping_Ns_m")
+    aliases = ("kt2", "kv1", "cv1")
+    text = ("it widens the posterior std by 1.09-2.19 x (most: rear_tyre_N_m), which moved "
+            "front_suspension_N_m by 0.44 std; front_suspension_damping_Ns_m is held; "
+            "my_rear_tyre_N_m stays")
+    assert in_words(text, names, aliases) == (
+        "it widens the posterior std by 1.09-2.19 x (most: rear tyre stiffness kt2), which "
+        "moved front suspension stiffness kv1 by 0.44 std; front suspension damping cv1 is "
+        "held; my_rear_tyre_N_m stays")
