@@ -224,15 +224,28 @@ def _parameters(study: StudyFile) -> dict:
                                f"m = {b.mass_kg_m:g} kg/m constant, EI so that f1 = "
                                f"{sc.coefficient_hz:g} L^-{sc.exponent:g} Hz")
     vehicles = study.vehicles or {"vehicle": study.vehicle}
-    for label, v in vehicles.items():
-        out[f"{label}"] = ", ".join(f"{k}={val}" for k, val in v.model_dump().items())
+    for label, v in vehicles.items():  # one row per given setting, keyed by its unit
+        out.update({f"{label} {k}": val for k, val in v.model_dump().items()
+                    if val is not None})
     return out
+
+
+#: the unit suffix of the results table's peak columns, per response (numbers' convention)
+PEAK_SUFFIX = {"deflection": "_m", "moment": "_Nm"}
+
+
+def _with_peak_units(table: pd.DataFrame, response: str) -> pd.DataFrame:
+    """The results table with its peak columns keyed by their unit (``static_peak_Nm``)."""
+    suffix = PEAK_SUFFIX.get(response, "")
+    return table.rename(columns={c: c + suffix for c in ("static_peak", "dynamic_peak_mean")})
 
 
 def make_result(study, table_rows, panels, acceptance_rows, notes, t0,
                 trend_rows=()) -> StudyResult:
     return StudyResult(
         study_type=study.study.type, title=study.study.title, definition=_definition(study),
-        parameters=_parameters(study), table=pd.DataFrame(table_rows), panels=tuple(panels),
+        parameters=_parameters(study),
+        table=_with_peak_units(pd.DataFrame(table_rows), study.study.response),
+        panels=tuple(panels),
         acceptance=pd.DataFrame(acceptance_rows), notes=tuple(notes),
         elapsed_s=time.perf_counter() - t0, trends=pd.DataFrame(list(trend_rows)))

@@ -17,7 +17,7 @@ from fe_update.daf.codes import CODE_SOURCES
 from fe_update.daf.result import BandPanel, ContourPanel, CurvePanel, HistogramPanel, StudyResult
 from fe_update.daf.statistics import DAF_PERCENTILE
 from fe_update.report import kit, numbers
-from fe_update.report.sentences import daf_summary
+from fe_update.report.sentences import daf_summary, vehicle_parameter_name
 
 _CODE_STYLE = {"AASHTO LRFD": ("tab:red", "--"), "OHBDC 1983": ("tab:purple", "-."),
                "IRC:6 RC": ("tab:green", ":"), "IRC:6 steel": ("tab:olive", ":")}
@@ -93,16 +93,34 @@ def _codes_table(value_header: str) -> pd.DataFrame:
 
 
 def _setting_text(name: str, value, page: bool) -> str:
-    """A study setting as text; on the page numbers follow the quantity rules."""
-    if page and isinstance(value, float):
-        return numbers.format_value(value, numbers.quantity_of(name.split()[-1]))
+    """A study setting as text; on the page numbers follow the quantity rules of the key's
+    unit (a band as ``0.05 – 3``, other lists with commas)."""
+    if not page:
+        return str(value)
+    q = numbers.quantity_of(name.split()[-1])
+    if isinstance(value, (tuple, list)) and all(isinstance(v, (int, float)) for v in value):
+        sep = " – " if "band" in name else ", "
+        return sep.join(numbers.format_value(float(v), q) for v in value)
+    if isinstance(value, float):
+        return numbers.format_value(value, q)
     return str(value)
+
+
+def _setting_name(name: str) -> str:
+    """A study setting's key in words with its page unit: ``vehicle sprung_mass_kg`` ->
+    ``vehicle sprung mass (t)``."""
+    last = name.split()[-1]
+    q = numbers.quantity_of(last)
+    words = " ".join([*name.split()[:-1], vehicle_parameter_name(last)])
+    return numbers.header(words, q if q is not numbers.RATIO else None)
 
 
 def _parameters_table(result: StudyResult, header: tuple = (),
                       page: bool = False) -> pd.DataFrame:
-    """The study settings as text (``header``: leading ``(name, value)`` rows)."""
-    names = [n for n, _ in header] + list(result.parameters)
+    """The study settings as text (``header``: leading ``(name, value)`` rows); on the page
+    in words with units, in the workbook by key."""
+    names = [n for n, _ in header] + [_setting_name(n) if page else n
+                                      for n in result.parameters]
     values = [v for _, v in header] + [_setting_text(n, v, page)
                                        for n, v in result.parameters.items()]
     return pd.DataFrame({"parameter": names, "value": values})
@@ -120,11 +138,24 @@ def _body(result: StudyResult, images: dict[str, bytes]) -> list:
     if not result.trends.empty:
         body.append(Section("Trends along the grid (change of the mean DAF ± standard error)",
                             [_table(result.trends)]))
+    cells, girders = _results_tables(result.table)
     body += [Section("Figures", [kit.figure_html(n, png) for n, png in images.items()]),
-             Section("Results", [_table(result.table)]),
-             Section("Code values (formula and source)",
-                     [_table(_codes_table("formula and source"))])]
+             Section("Results", [_table(cells)])]
+    if girders is not None:
+        body.append(Section("DAF per girder (mean and standard error)", [_table(girders)]))
+    body.append(Section("Code values (formula and source)",
+                        [_table(_codes_table("formula and source"))]))
     return body
+
+
+def _results_tables(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+    """The page's results: the cells' table, and the per-girder DAF beside the grid keys
+    (the columns before ``span_m``) when there is one; the workbook keeps one sheet."""
+    per_girder = [c for c in table.columns if str(c).startswith(("daf_mean_g", "daf_se_g"))]
+    if not per_girder or "span_m" not in table.columns:
+        return table, None
+    keys = list(table.columns[: list(table.columns).index("span_m")])
+    return table.drop(columns=per_girder), table[keys + per_girder]
 
 
 def build_html(result: StudyResult, images: dict[str, bytes]) -> str:

@@ -224,7 +224,7 @@ def html_table(df: pd.DataFrame | Block, float_format: str | None = None,
     head = [f'<th class="text">{escape(frame.index.name or "")}</th>'] if block.index else []
     for k in keys:
         q = quantities[k]
-        label = block.labels.get(k, numbers.label_of(k) if q is not None else str(k))
+        label = block.labels.get(k, numbers.label_of(k))
         shown = None if isinstance(q, (list, tuple)) else q
         cls = ' class="text"' if q is None else ""
         head.append(f"<th{cls}>{escape(numbers.header(label, shown))}</th>")

@@ -49,12 +49,17 @@ STIFFNESS = Quantity("N/m", 4, shown_unit="MN/m", scale=1e-6)
 DAMPING_COEFF = Quantity("N·s/m", 4, shown_unit="kN·s/m", scale=1e-3)
 MASS = Quantity("kg", 4, shown_unit="t", scale=1e-3)
 FORCE = Quantity("N", 4, shown_unit="kN", scale=1e-3)
+MOMENT = Quantity("N·m", 4, shown_unit="kN·m", scale=1e-3)
 LENGTH = Quantity("m", 4)
 SPEED_KMH = Quantity("km/h", 4)
 TIME = Quantity("s", 4)
 ACCELERATION = Quantity("m/s²", 4)
 DENSITY = Quantity("kg/m³", 4)
 AREA_MASS = Quantity("kg/m²", 4)
+LINE_MASS = Quantity("kg/m", 4)
+INERTIA = Quantity("kg·m²", 4)
+FLEXURAL_RIGIDITY = Quantity("N·m²", 4)
+WAVENUMBER = Quantity("cycles/m", 4)
 MAC = Quantity("", 3, "fixed")
 RATIO = Quantity("", 4)
 COUNT = Quantity("", 0, "int")
@@ -64,8 +69,10 @@ COUNT = Quantity("", 0, "int")
 _UNITS = (
     (r"(_|\s|^)(Hz|hz)$", FREQUENCY), (r"(_pct|,?\s*%|\s*\bpct)$", PERCENT),
     (r"_Pa$", MODULUS), (r"_N_m$", STIFFNESS), (r"_Ns_m$", DAMPING_COEFF), (r"_kg$", MASS),
-    (r"_kg_m3$", DENSITY), (r"_kg_m2$", AREA_MASS), (r"_kmh$", SPEED_KMH),
-    (r"_m_s2$", ACCELERATION), (r"(_|, )s$", TIME), (r"_N$", FORCE), (r"_m$", LENGTH),
+    (r"_kg_m3$", DENSITY), (r"(?<=inertia)_kg_m2$", INERTIA), (r"_kg_m2$", AREA_MASS),
+    (r"_kg_m$", LINE_MASS), (r"_Nm2$", FLEXURAL_RIGIDITY), (r"_kmh$", SPEED_KMH),
+    (r"_m_s2$", ACCELERATION), (r"(_|, )s$", TIME), (r"_N$", FORCE), (r"_Nm$", MOMENT),
+    (r"_cycles_m$", WAVENUMBER), (r"_m$", LENGTH),
 )
 _UNIT_SUFFIX = re.compile("|".join(f"(?:{p})" for p, _ in _UNITS))
 #: column-key patterns -> quantity, first match wins

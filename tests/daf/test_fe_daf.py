@@ -93,8 +93,8 @@ def test_lanes_mirror_the_girders_and_model3_rolls_on_the_deck(model_dir):
     np.testing.assert_allclose(centre, centre[::-1], rtol=1e-6)
     np.testing.assert_allclose(t.loc[-1.2, g].to_numpy(float), t.loc[1.2, g].to_numpy(float)[::-1],
                                rtol=1e-6)
-    assert t.loc[1.2, "static_peak"] == pytest.approx(t.loc[-1.2, "static_peak"], rel=1e-6)
-    assert t.loc[1.2, "static_peak"] > t.loc[0.0, "static_peak"]
+    assert t.loc[1.2, "static_peak_Nm"] == pytest.approx(t.loc[-1.2, "static_peak_Nm"], rel=1e-6)
+    assert t.loc[1.2, "static_peak_Nm"] > t.loc[0.0, "static_peak_Nm"]
 
 
 def test_fe_study_through_the_command_passes_the_work_budget(model_dir):
@@ -117,3 +117,26 @@ def test_fe_study_through_the_command_passes_the_work_budget(model_dir):
     girders = [c for c in table.columns if c.startswith("daf_mean_")]
     assert len(girders) == 4
     np.testing.assert_allclose(table[girders].to_numpy(float), 1.0, atol=3e-3)
+
+
+def test_report_page_gives_settings_in_words_and_peaks_with_their_unit(model_dir):
+    """Reference: the study file's own values, converted by hand (150 kN -> "150.0"; 0.05 and
+    2 cycles/m; a moment in kN·m, a deflection in m). The page listed the vehicle as one
+    Python ``key=value`` string, the band as a tuple and the peaks without a unit; the
+    per-girder DAF is its own table beside the grid keys."""
+    from fe_update.report.daf import build_html
+
+    truck = {**TRUCK, "speed_kmh": 2.0}
+    for response, unit in (("moment", "kN·m"), ("deflection", "m")):
+        study = _study(kind="lane_roughness", response=response, vehicle=truck,
+                       road={"profile": "smooth", "approach_m": 0.0,
+                             "band_cycles_m": [0.05, 2.0]},
+                       grid={"lanes_m": [0.0, 1.2]})
+        page = build_html(run_study(study, base_dir=model_dir), {})
+        assert f"<th>static peak ({unit})</th>" in page
+        assert f"<th>dynamic peak mean ({unit})</th>" in page
+        row = '<td class="text">{}</td><td class="text">{}</td>'
+        assert row.format("vehicle axle loads (kN)", "100.0, 150.0") in page
+        assert row.format("road band (cycles/m)", "0.05000 – 2.000") in page
+        assert "speed_kmh=" not in page and "(0.05, 2.0)" not in page
+        assert "DAF per girder" in page and "<th>daf mean g4</th>" in page

@@ -23,8 +23,16 @@ def test_digits_per_quantity(value, q, text):
 
 @pytest.mark.parametrize("key, q", [("measured_Hz", FREQUENCY), ("updated_error_pct", PERCENT),
                                     ("deck.E_Pa", MODULUS), ("bearings.vertical_N_m", STIFFNESS),
-                                    ("MAC updated", MAC), ("MAC3", MAC)])
+                                    ("MAC updated", MAC), ("MAC3", MAC),
+                                    ("pitch_inertia_kg_m2", numbers.INERTIA),
+                                    ("added_mass_kg_m2", numbers.AREA_MASS),
+                                    ("mass_kg_m", numbers.LINE_MASS),
+                                    ("EI_Nm2", numbers.FLEXURAL_RIGIDITY),
+                                    ("static_peak_Nm", numbers.MOMENT),
+                                    ("band_cycles_m", numbers.WAVENUMBER)])
 def test_quantity_from_the_key_convention(key, q):
+    """Reference: the project's unit suffixes, written by hand; a pitch inertia (kg·m²) was
+    shown as a mass per area (kg/m²) and a mass per length as a length."""
     assert numbers.quantity_of(key) == q
 
 
@@ -62,7 +70,8 @@ def test_a_word_goes_before_the_unit_suffix(key, word, out, shown):
 @pytest.mark.parametrize("key", ["measured_Hz", "x Hz", "error_pct", "max |error| %",
                                  "change pct", "deck.E_Pa", "k_N_m", "c_Ns_m", "m_kg",
                                  "rho_kg_m3", "mu_kg_m2", "v_kmh", "a_m_s2", "t_s", "t, s",
-                                 "F_N", "L_m"])
+                                 "F_N", "L_m", "m_kg_m", "EI_Nm2",
+                                 "M_Nm", "band_cycles_m"])
 def test_the_word_keeps_every_suffix_quantity(key):
     """Every unit suffix of the key convention (one per quantity, written by hand): the key
     with a word added names the same quantity, and its label is the key's label and the
