@@ -144,7 +144,7 @@ def _axonometric(ax, s: DeckShape, exaggeration: float) -> None:
         _markers(ax, s, exaggeration)
     span_x = float(np.ptp(s.x)) or 1.0
     span_y = float(np.ptp(s.y)) or 1.0
-    ax.set_box_aspect((span_x, span_y, 0.3 * span_x), zoom=1.25)
+    ax.set_box_aspect((span_x, span_y, 0.3 * span_x), zoom=1.05)
     ax.set_zlim(-exaggeration, exaggeration)
     ax.view_init(elev=22, azim=-60)
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):

@@ -177,3 +177,32 @@ def test_the_first_round_has_no_step(update_result):
     assert len(steps) >= 2
     assert np.isnan(steps[0]) and np.all(np.isfinite(steps[1:]))
     assert ">inf<" not in kit.html_table(table)
+
+
+@pytest.mark.parametrize("length_m, width_m", [(24.0, 9.0), (60.0, 9.0), (10.0, 9.0)])
+def test_deck_figure_shows_the_whole_deformed_deck(length_m, width_m):
+    """Reference: the axes' own frame. Every corner of the box that holds the deformed deck
+    (x, y over the deck, w = -1..1) projects inside the 3-D axes of the figure, so no part of
+    the surface is cut off at its edges (at zoom 1.25 the ends of a 24 m deck were)."""
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d import proj3d
+
+    from fe_update.report import deck3d
+
+    xs, ys = np.linspace(0.0, length_m, 25), np.linspace(-width_m / 2, width_m / 2, 9)
+    X, _ = np.meshgrid(xs, ys, indexing="ij")
+
+    class Mesh:
+        x_stations, y_stations = xs, ys
+
+    fig = deck3d.deck_figure(deck3d.fe_deck_shape("t", Mesh, np.sin(2 * np.pi * X / length_m)))
+    fig.canvas.draw()
+    ax = next(a for a in fig.axes if a.name == "3d")
+    cx, cy, cz = np.meshgrid([xs[0], xs[-1]], [ys[0], ys[-1]], [-1.0, 1.0])
+    px, py, _ = proj3d.proj_transform(cx.ravel(), cy.ravel(), cz.ravel(), ax.get_proj())
+    pix = ax.transData.transform(np.column_stack([px, py]))
+    box = ax.bbox
+    assert np.all((pix[:, 0] >= box.x0) & (pix[:, 0] <= box.x1)), (pix[:, 0], box)
+    assert np.all((pix[:, 1] >= box.y0) & (pix[:, 1] <= box.y1)), (pix[:, 1], box)
+    assert np.all((pix[:, 0] >= 0) & (pix[:, 0] <= fig.bbox.x1))
+    plt.close(fig)
