@@ -149,11 +149,10 @@ def write_workbook(path: str | os.PathLike, wb: S.FieldWorkbook) -> None:
             book.create_sheet(name)
 
     unit = wb.test_info.acceleration_unit
-    if wb.ambient is not None:
-        record_sheets = {S.SHEET_AMBIENT: wb.ambient, **record_sheets}
-    atomic_save(
-        path, fill, {name: record_sheet_xml(rec, unit) for name, rec in record_sheets.items()}
-    )
+    # the ambient sheet's place is made after 'sensors' (fill); only its XML is added here
+    records = {S.SHEET_AMBIENT: wb.ambient} if wb.ambient is not None else {}
+    records.update(record_sheets)
+    atomic_save(path, fill, {name: record_sheet_xml(rec, unit) for name, rec in records.items()})
 
 
 def _table_sheets(wb: S.FieldWorkbook) -> list[tuple[str, tuple, list]]:

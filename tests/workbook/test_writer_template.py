@@ -56,6 +56,11 @@ def test_round_trip(unit, sheets, xlsx, tmp_path):
     write_workbook(out, first)
     _assert_same(first, read_workbook(out))
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no temp left
+    # the contract's sheets in its order, each once (an empty 'ambient1' came along)
+    names = openpyxl.load_workbook(out, read_only=True).sheetnames
+    expected = ["test_info", "sensors", "ambient", "modes", "runs", "vehicles", "profile"]
+    assert names[: len(expected)] == expected
+    assert sorted(names[len(expected):]) == sorted({r.record.sheet for r in first.runs})
 
 
 def test_writer_stores_g_divided_by_standard_gravity(tmp_path):
