@@ -276,10 +276,12 @@ def begin_run() -> None:
 
 
 def end_run() -> tuple[Path, ...]:
-    """A command ends: release every output still reserved; return what was published."""
+    """A command ends: release every output still reserved, forget its writer's name;
+    return what was published."""
     for target in list(_RESERVED.values()):
         target.users = 0
         _unreserve(target)
+    _WRITER[0] = ""
     return tuple(_PUBLISHED)
 
 

@@ -183,9 +183,25 @@ def error_line(source: str, exc: ValidationError, model: type[BaseModel] | None 
             f"{source}: {loc}: {msg}"
     if isinstance(got, bool) and kind.endswith(("_type", "_parsing")):
         return (f"{source}: key {loc!r} = {str(got).lower()}: a boolean is not a number; "
-                f"{msg.rstrip('.').replace('Input should be', 'expected')}")
+                f"{_plain(msg)}")
     shown = "" if isinstance(got, dict) else f" = {got!r}"
-    return f"{source}: key {loc!r}{shown}: {msg.rstrip('.')}"
+    return f"{source}: key {loc!r}{shown}: {_plain(msg)}"
+
+
+#: pydantic's bound phrases -> the project's wording ("expected >= 10")
+_BOUNDS = (("greater than or equal to ", ">= "), ("less than or equal to ", "<= "),
+           ("greater than ", "> "), ("less than ", "< "))
+
+
+def _plain(msg: str) -> str:
+    """pydantic's "Input should be greater than or equal to 10." as the project words a
+    check: "expected >= 10"."""
+    text = msg.rstrip(".")
+    if text.startswith("Input should be "):
+        text = "expected " + text.removeprefix("Input should be ")
+        for phrase, sign in _BOUNDS:
+            text = text.replace("expected " + phrase, "expected " + sign, 1)
+    return text
 
 
 def validate(model, data, source: str, doc: str | None = None, annotation=None):

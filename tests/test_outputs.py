@@ -306,7 +306,7 @@ def test_only_the_command_that_wrote_a_folder_replaces_it(tmp_path):
     replaced by ``fe-update oma --plots``: one line naming both writers, the folder as it
     was. The same command, and ``fe-update update`` for the main job's folder, replace it;
     an older marker that names no writer is replaced by any command."""
-    from fe_update.outputs import begin_run, name_writer
+    from fe_update.outputs import end_run, name_writer
 
     out = tmp_path / "report"
     _written_by(out, "update_model.py")
@@ -325,7 +325,7 @@ def test_only_the_command_that_wrote_a_folder_replaces_it(tmp_path):
     (out / MARKER).write_text("written by fe-update\n")  # a marker from before the rule
     _written_by(out, "fe-update oma", "--plots")
     assert (out / "report.html").read_text() == "fe-update oma"
-    begin_run()
+    end_run()
 
 
 def test_oma_plots_refuses_a_calibration_report_folder(tmp_path, capsys):
@@ -339,3 +339,7 @@ def test_oma_plots_refuses_a_calibration_report_folder(tmp_path, capsys):
     assert code == 2 and len(err) == 1 and "holds the output of 'update_model.py --out'" in err[0]
     assert sorted(p.name for p in out.iterdir()) == before
     assert (out / "report.html").read_text() == "update_model.py"
+    _earlier = tmp_path / "later"  # the command's name ends with it: plain use names none
+    with staged_folder(_earlier) as tmp:
+        (tmp / "x.txt").write_text("x")
+    assert "writer" not in (_earlier / MARKER).read_text()

@@ -68,6 +68,7 @@ stations_m = [12.5]
     ("speed_kmh = 100.0", "sped_kmh = 100.0", ["unknown key", "vehicle.sped_kmh",
                                                "did you mean 'speed_kmh'"]),
     ("stations_m = [12.5]", "stations_m = [12.5, -inf]", ["output.stations_m[1]", "finite"]),
+    ("mass_kg = 5750.0", "mass_kg = -5.0", ["vehicle.mass_kg", "= -5.0: expected > 0"]),
 ])
 def test_bad_values_are_one_line_naming_file_and_key(tmp_path, old, new, words):
     path = tmp_path / "s.toml"
