@@ -128,8 +128,10 @@ def run_guarded(func, args) -> int:
         signals_stop_the_run,
         stop_workers,
     )
+    from fe_update.cli.progress import command_ended, command_started
 
     outputs.begin_run()
+    command_started()
     with signals_stop_the_run() as stop:
         try:
             try:
@@ -149,6 +151,7 @@ def run_guarded(func, args) -> int:
             raise
         finally:
             outputs.end_run()
+            command_ended()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -21,6 +21,19 @@ from tqdm import tqdm
 
 #: seconds between "still running" lines of an uncounted stage in a pipe
 HEARTBEAT_S = 30.0
+#: when the running command started (:func:`command_started`; None: not told)
+_COMMAND_START: list[float | None] = [None]
+
+
+def command_started() -> None:
+    """The command starts now (the command guard says so): every TerminalProgress of it
+    counts from here, so the main job's identification does not restart the clock."""
+    _COMMAND_START[0] = time.perf_counter()
+
+
+def command_ended() -> None:
+    """The command has ended: a later TerminalProgress counts from its own start."""
+    _COMMAND_START[0] = None
 
 
 def clock(seconds: float) -> str:
@@ -39,7 +52,8 @@ class TerminalProgress:
         self.quiet = quiet
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.heartbeat_s = heartbeat_s
-        self._start = time.perf_counter()
+        started = _COMMAND_START[0]
+        self._start = time.perf_counter() if started is None else started
         self._bar = None
         self._name = ""
         self._total = None
@@ -87,7 +101,7 @@ class TerminalProgress:
             self._bar = tqdm(total=total, desc=f"[{clock(self._t0 - self._start)}] {name}",
                              unit="run", file=self.stream, leave=False)
             return
-        self._line(f"{name}" + (f" ({total})" if total else "") + " ..." + note)
+        self._line(f"{name}" + (f": {total} to do" if total else "") + " ..." + note)
         if not self.tty and not total and self.heartbeat_s > 0:
             self._beat = threading.Event()
             threading.Thread(target=self._heartbeat, args=(name, self._beat),

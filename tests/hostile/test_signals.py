@@ -55,7 +55,7 @@ def test_update_model_stopped_during_the_parallel_fe_runs(tmp_path, signum):
     """The issue's case: a signal while loky workers run the FE design points."""
     out = tmp_path / "report"
     _earlier_output(out)
-    outcome = _proc.signal_when([*UPDATE, "--out", str(out)], "FE runs (", signum,
+    outcome = _proc.signal_when([*UPDATE, "--out", str(out)], "FE runs: ", signum,
                                 min_workers=2)
     assert len(outcome.workers_before) >= 2  # the workers were running when it was sent
     _assert_interrupted(outcome, signum)
