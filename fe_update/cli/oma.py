@@ -55,16 +55,19 @@ def _fe_modes(model, sensors, n_modes: int, up_to_hz: float):
     """The lowest FE modes of ``model``, at least ``n_modes`` and as many as reach
     ``up_to_hz`` (doubling the count, at most MAX_FE_MODES or the model's DOFs allow), and
     their vertical shapes at the sensors (n_modes, n_sensors)."""
+    from fe_update.budget import BudgetError
     from fe_update.fe import modal_analysis
     from fe_update.fe.size import reduced_dofs
 
     most = max(1, min(MAX_FE_MODES, reduced_dofs(model) - 2))
     n = min(n_modes, most)
-    while True:
-        modes = modal_analysis(model, n_modes=n)
-        if modes.frequencies_hz[-1] >= up_to_hz or n >= most:
-            break
+    modes = modal_analysis(model, n_modes=n)
+    while modes.frequencies_hz[-1] < up_to_hz and n < most:
         n = min(2 * n, most)
+        try:
+            modes = modal_analysis(model, n_modes=n)
+        except BudgetError:  # more modes than the work limits allow: pair with those found
+            break
     xy = np.array([[s.x_m, s.y_m] for s in sensors], dtype=float).reshape(-1, 2)
     return modes, modes.vertical_at(xy)
 
