@@ -183,9 +183,9 @@ def error_line(source: str, exc: ValidationError, model: type[BaseModel] | None 
             f"{source}: {loc}: {msg}"
     if isinstance(got, bool) and kind.endswith(("_type", "_parsing")):
         return (f"{source}: key {loc!r} = {str(got).lower()}: a boolean is not a number; "
-                f"{_plain(msg)}")
+                f"{plain_message(msg)}")
     shown = "" if isinstance(got, dict) else f" = {got!r}"
-    return f"{source}: key {loc!r}{shown}: {_plain(msg)}"
+    return f"{source}: key {loc!r}{shown}: {plain_message(msg)}"
 
 
 #: pydantic's bound phrases -> the project's wording ("expected >= 10")
@@ -193,7 +193,7 @@ _BOUNDS = (("greater than or equal to ", ">= "), ("less than or equal to ", "<= 
            ("greater than ", "> "), ("less than ", "< "))
 
 
-def _plain(msg: str) -> str:
+def plain_message(msg: str) -> str:
     """pydantic's "Input should be greater than or equal to 10." as the project words a
     check: "expected >= 10"."""
     text = msg.rstrip(".")

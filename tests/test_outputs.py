@@ -14,6 +14,16 @@ from fe_update.outputs import MARKER, check_output_folder, staged_folder
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.fixture(autouse=True)
+def _no_writer_left():
+    """Each test ends with no command's writer name left (a failing test would otherwise
+    leak it into the markers of later in-process outputs)."""
+    yield
+    from fe_update.outputs import end_run
+
+    end_run()
+
+
 def _earlier_output(out: Path, name: str = "old.txt") -> None:
     with staged_folder(out) as tmp:
         (tmp / name).write_text("old")

@@ -21,9 +21,16 @@ from fe_update.outputs import RunOutputs
 from fe_update.parallel import scheduler_address
 from fe_update.report.daf import write_report
 
-#: table columns that hold results (parameter columns may be empty for some rows)
-RESULT_COLUMNS = ("f1_hz", "static_peak", "dynamic_peak_mean", "daf_mean", "daf_std",
-                  "daf_p95", "loss_of_contact_fraction", "midspan_peak_mean_m")
+#: table columns that hold results (parameter columns may be empty for some rows); the peaks
+#: carry their unit suffix (``static_peak_Nm``), so they are found by prefix
+RESULT_COLUMNS = ("f1_hz", "daf_mean", "daf_std", "daf_p95", "loss_of_contact_fraction",
+                  "midspan_peak_mean_m")
+RESULT_PREFIXES = ("static_peak", "dynamic_peak_mean")
+
+
+def result_columns(columns) -> list[str]:
+    """The result columns among a study table's ``columns`` (checked finite before writing)."""
+    return [c for c in columns if c in RESULT_COLUMNS or str(c).startswith(RESULT_PREFIXES)]
 
 
 def register(subparsers) -> None:
@@ -58,7 +65,7 @@ def run(args) -> int:
         result = run_study(study, progress=progress, base_dir=Path(args.study).parent,
                            scheduler=scheduler_address(args.scheduler))
     progress.close()
-    results = [c for c in RESULT_COLUMNS if c in result.table.columns]
+    results = result_columns(result.table.columns)
     require_finite(f"{args.study}: the study", "a cell's passages did not stay finite; check the "
                    "bridge and vehicle values for a near-zero mass or an extreme stiffness",
                    **{c: result.table[c].to_numpy(float) for c in results})

@@ -125,7 +125,7 @@ def _fe_guide(args, wb):
     from fe_update.cli import about
     from fe_update.cli.checks import check_sensors_on_deck
     from fe_update.model import load_model
-    from fe_update.oma.guided import fe_guide
+    from fe_update.oma.guided import guide_from_modes
     from fe_update.oma.pairing import PAIRING_FREQ_WINDOW
 
     if not args.model:
@@ -138,7 +138,7 @@ def _fe_guide(args, wb):
     top_hz = ANTIALIAS_FRACTION * wb.test_info.sampling_rate_hz
     with about(args.model):
         fe, fe_shapes = _fe_modes(model, wb.sensors, n_fe, top_hz / (1 - PAIRING_FREQ_WINDOW))
-    guide = fe_guide(fe.bridge.model, wb.sensor_xy, n_modes=fe.n_modes, max_hz=top_hz)
+    guide = guide_from_modes(fe, wb.sensor_xy, max_hz=top_hz)
     return fe, fe_shapes, guide
 
 
@@ -146,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
     from fe_update.cli import about
     from fe_update.cli.checks import check_ambient_signal
     from fe_update.oma.identify import identify_modes, lowest_modes
-    from fe_update.oma.pairing import PAIRING_FREQ_WINDOW, pair_modes
+    from fe_update.oma.pairing import MAC_THRESHOLD, PAIRING_FREQ_WINDOW, pair_modes
     from fe_update.outputs import RunOutputs
     from fe_update.report.oma import write_plots
     from fe_update.workbook import read_workbook
@@ -184,7 +184,7 @@ def run(args: argparse.Namespace) -> int:
     _print_table(result, pairing, fe)
     if pairing is not None and pairing.unpaired_measured:
         print(f"no FE partner within {100 * PAIRING_FREQ_WINDOW:g} % in frequency at MAC >= "
-              "0.8 among the FE modes up to "
+              f"{MAC_THRESHOLD:g} among the FE modes up to "
               f"{fe.frequencies_hz[-1]:.1f} Hz: modes "
               + ", ".join(str(i + 1) for i in pairing.unpaired_measured))
     if guide is not None:

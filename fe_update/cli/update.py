@@ -17,6 +17,7 @@ from pydantic import ValidationError
 from fe_update.cli import seed as cli_seed
 from fe_update.cli.progress import TerminalProgress
 from fe_update.errors import InputError
+from fe_update.validation import plain_message
 
 DEFAULT_WORKBOOK = "field_data/example_bridge.xlsx"
 DEFAULT_MODEL = "models/example_bridge.toml"
@@ -79,7 +80,10 @@ def _options(model, args):
     try:
         return options_from_model(model, seed=args.seed, **overrides)
     except ValidationError as exc:
-        raise InputError(f"update options: {exc.errors()[0]['msg']}") from None
+        err = exc.errors()[0]
+        where = ".".join(str(p) for p in err["loc"])
+        raise InputError(f"update options: {where + ': ' if where else ''}"
+                         f"{plain_message(err['msg'])}") from None
 
 
 def write_outputs(res, out: Path, inputs=()) -> Path:
@@ -215,8 +219,15 @@ def run(args) -> int:
 def run_update(argv: list[str] | None = None) -> int:
     """``fe-update update`` as a function; returns the exit code."""
     from fe_update.cli import OneLineParser, add_budget_arguments, run_guarded, run_with_limits
+    from fe_update.outputs import name_writer
 
-    parser = OneLineParser(prog="update_model.py", description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="fe-update update", description=__doc__.splitlines()[0])
     add_arguments(parser)
     add_budget_arguments(parser)
-    return run_guarded(lambda _: run_with_limits(run, parser.parse_args(argv)), None)
+
+    def parse_and_run(_) -> int:
+        args = parser.parse_args(argv)
+        name_writer("fe-update update")
+        return run_with_limits(run, args)
+
+    return run_guarded(parse_and_run, None)

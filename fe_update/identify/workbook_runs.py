@@ -24,6 +24,7 @@ from fe_update.identify.measurement import MeasurementOptions
 from fe_update.identify.passage import nominal_rate_hz
 from fe_update.identify.road_uncertainty import ROAD_DRAWS
 from fe_update.identify.vehicle_params import nominal_vehicle
+from fe_update.validation import plain_message
 
 #: chainage grid of the road under the wheels (m): spacing and run-out beyond the deck ends
 ROAD_DX_M = 0.05
@@ -70,7 +71,8 @@ def _option_error(exc: ValueError, model_key: str | None) -> InputError:
     if not err["loc"] and model_key is None:
         return InputError(f"identify options: {err['msg'].removeprefix('Value error, ')}")
     loc = str(err["loc"][0]) if err["loc"] else model_key
-    return InputError(f"{OPTION_FLAGS.get(loc, loc)} = {err.get('input')!r}: {err['msg']}")
+    return InputError(f"{OPTION_FLAGS.get(loc, loc)} = {err.get('input')!r}: "
+                      f"{plain_message(err['msg'])}")
 
 
 def with_workbook_band(options: IdentifyOptions, test_info) -> IdentifyOptions:

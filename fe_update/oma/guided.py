@@ -165,7 +165,12 @@ def fe_guide(model, sensor_xy, n_modes: int = 30, max_hz: float | None = None) -
     """The guide of :func:`recover_guided_modes` from a bridge model file's FE model."""
     from fe_update.fe import modal_analysis
 
-    modes = modal_analysis(model, n_modes)
+    return guide_from_modes(modal_analysis(model, n_modes), sensor_xy, max_hz)
+
+
+def guide_from_modes(modes, sensor_xy, max_hz: float | None = None) -> FEGuide:
+    """The guide of FE modes already computed (:class:`~fe_update.fe.modal.BridgeModes`):
+    the vertical families up to ``max_hz``, their shapes at ``sensor_xy`` (n_sensors, 2)."""
     keep = [i for i, d in enumerate(modes.descriptions) if not d.startswith(NOT_VERTICAL)
             and (max_hz is None or modes.frequencies_hz[i] <= max_hz)]
     shapes = modes.vertical_at(np.asarray(sensor_xy, float).reshape(-1, 2))

@@ -18,6 +18,8 @@ from fe_update.fe.modal import mac_matrix
 
 #: a measured mode pairs only with FE modes within this relative frequency distance
 PAIRING_FREQ_WINDOW = 0.25
+#: the least MAC of a pair (default)
+MAC_THRESHOLD = 0.8
 
 
 @dataclass(frozen=True)
@@ -52,7 +54,7 @@ def pair_modes(
     *,
     measured_freqs=None,
     fe_freqs=None,
-    mac_threshold: float = 0.8,
+    mac_threshold: float = MAC_THRESHOLD,
     frequency_window: float | None = None,
 ) -> ModePairing:
     """Pair measured and FE modes by MAC.
@@ -80,14 +82,15 @@ def pair_modes(
     if not 0.0 <= mac_threshold <= 1.0:
         raise ValueError(f"mac_threshold {mac_threshold} must lie in [0, 1]")
     mac = mac_matrix(a, b)
-    score = mac
+    allowed = np.ones(mac.shape, bool)
     if frequency_window is not None:
         if measured_freqs is None or fe_freqs is None:
             raise ValueError("frequency_window needs measured_freqs and fe_freqs")
         ratio = np.asarray(measured_freqs, float)[:, None] / np.asarray(fe_freqs, float)[None, :]
-        score = np.where(np.abs(ratio - 1.0) <= frequency_window, mac, 0.0)
-    rows, cols = linear_sum_assignment(score, maximize=True)
-    keep = score[rows, cols] >= mac_threshold
+        allowed = np.abs(ratio - 1.0) <= frequency_window
+    # out of the window a pair scores below any MAC, so it is never kept (even at threshold 0)
+    rows, cols = linear_sum_assignment(np.where(allowed, mac, -1.0), maximize=True)
+    keep = allowed[rows, cols] & (mac[rows, cols] >= mac_threshold)
     pairs = tuple(
         (int(r), int(c), float(mac[r, c])) for r, c in zip(rows[keep], cols[keep])
     )

@@ -58,6 +58,7 @@ DENSITY = Quantity("kg/m³", 4)
 AREA_MASS = Quantity("kg/m²", 4)
 LINE_MASS = Quantity("kg/m", 4)
 INERTIA = Quantity("kg·m²", 4)
+LINE_INERTIA = Quantity("kg·m²/m", 4)
 FLEXURAL_RIGIDITY = Quantity("N·m²", 4)
 WAVENUMBER = Quantity("cycles/m", 4)
 MAC = Quantity("", 3, "fixed")
@@ -69,14 +70,15 @@ COUNT = Quantity("", 0, "int")
 _UNITS = (
     (r"(_|\s|^)(Hz|hz)$", FREQUENCY), (r"(_pct|,?\s*%|\s*\bpct)$", PERCENT),
     (r"_Pa$", MODULUS), (r"_N_m$", STIFFNESS), (r"_Ns_m$", DAMPING_COEFF), (r"_kg$", MASS),
-    (r"_kg_m3$", DENSITY), (r"(?<=inertia)_kg_m2$", INERTIA), (r"_kg_m2$", AREA_MASS),
+    (r"_kg_m3$", DENSITY), (r"_kg_m2$", AREA_MASS),
     (r"_kg_m$", LINE_MASS), (r"_Nm2$", FLEXURAL_RIGIDITY), (r"_kmh$", SPEED_KMH),
     (r"_m_s2$", ACCELERATION), (r"(_|, )s$", TIME), (r"_N$", FORCE), (r"_Nm$", MOMENT),
     (r"_cycles_m$", WAVENUMBER), (r"_m$", LENGTH),
 )
 _UNIT_SUFFIX = re.compile("|".join(f"(?:{p})" for p, _ in _UNITS))
 #: column-key patterns -> quantity, first match wins
-_SUFFIXES = (*_UNITS, (r"^MAC|MAC\d*$|^MAC ", MAC))
+_SUFFIXES = ((r"inertia.*_kg_m2$", INERTIA), (r"polar_mass_kg_m$", LINE_INERTIA), *_UNITS,
+             (r"^MAC|MAC\d*$|^MAC ", MAC))
 
 
 def quantity_of(key: str, values=None) -> Quantity | None:

@@ -173,12 +173,13 @@ def parameter_label(name: str, alias: str) -> str:
 
 
 def in_words(text: str, names, aliases=()) -> str:
-    """``text`` with each parameter key of ``names`` (a whole word, e.g. ``rear_tyre_N_m``)
-    given in words by :func:`parameter_label` (``aliases`` their symbols, same order). The
-    identification's stated choices name parameters by key, as its JSON keeps them; the page
-    gives them in words. Longer keys first, so that no key is replaced inside another."""
+    """``text`` with each parameter key of ``names`` (a whole word, e.g. ``rear_tyre_N_m``:
+    not inside a longer key, since ``_`` is a word character) given in words by
+    :func:`parameter_label` (``aliases`` their symbols, same order). The identification's
+    stated choices name parameters by key, as its JSON keeps them; the page gives them in
+    words."""
     symbols = dict(zip(names, aliases))
-    for name in sorted(names, key=len, reverse=True):
+    for name in names:
         text = re.sub(rf"(?<![\w]){re.escape(name)}(?![\w])",
                       lambda _m, n=name: parameter_label(n, symbols.get(n, "")), text)
     return text

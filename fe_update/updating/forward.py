@@ -15,6 +15,7 @@ from fe_update.fe import modal_analysis
 from fe_update.model import BridgeModel, with_values
 from fe_update.parallel import map_units
 from fe_update.progress import NO_PROGRESS
+from fe_update.validation import plain_message
 
 
 def physical_minimum(model: BridgeModel, key: str) -> float:
@@ -35,7 +36,7 @@ def model_at(model: BridgeModel, keys: tuple[str, ...], values: np.ndarray) -> B
         err = exc.errors()[0]
         loc = ".".join(str(p) for p in err["loc"])
         raise InputError(f"update parameter {loc!r}: value {err.get('input')!r} is outside the "
-                         f"model's physical range ({err['msg']})") from None
+                         f"model's physical range ({plain_message(err['msg'])})") from None
 
 
 #: mode families a vertical accelerometer cannot measure: their small vertical components can

@@ -103,3 +103,18 @@ def test_rerun_replaces_output_atomically(tmp_path):
     assert main(["daf", str(study), "--out", str(out), "--quiet"]) == 0
     assert not (out / "stale.txt").exists() and (out / "report.html").exists()
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_every_result_column_of_the_format_is_checked_finite():
+    """Reference: the results columns ``docs/daf-study-format.md`` lists (a moment study's
+    peaks carry ``_Nm``, a deflection study's ``_m``). The finite check before writing once
+    named the peaks without their unit suffix and so skipped them."""
+    from fe_update.cli.daf import result_columns
+
+    for unit in ("_Nm", "_m"):
+        table = ["speed_kmh", "span_m", "f1_hz", f"static_peak{unit}",
+                 f"dynamic_peak_mean{unit}", "daf_mean", "daf_std", "daf_se", "daf_p95",
+                 "n_samples", "loss_of_contact_fraction", "code_AASHTO LRFD"]
+        assert result_columns(table) == ["f1_hz", f"static_peak{unit}",
+                                         f"dynamic_peak_mean{unit}", "daf_mean", "daf_std",
+                                         "daf_p95", "loss_of_contact_fraction"]

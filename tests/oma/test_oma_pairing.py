@@ -50,3 +50,7 @@ def test_frequency_window_keeps_a_mode_from_a_look_alike_far_away():
     assert [(m, f) for m, f, _ in p.pairs] == [(0, 0), (1, 1)]
     assert p.unpaired_fe == (2,)
     assert 0.98 < p.pairs[1][2] < 0.999
+    # a threshold of 0 keeps every pair in the window, none outside it
+    alone = pair_modes(measured[1:], fe[2:], measured_freqs=[14.0], fe_freqs=[49.0],
+                       mac_threshold=0.0, frequency_window=0.25)
+    assert alone.pairs == () and alone.unpaired_measured == (0,)

@@ -34,3 +34,19 @@ def test_smc_report_has_fit_prior_posterior_and_predictive_band(tmp_path):
     doc = json.loads((tmp_path / "identification.json").read_text())
     assert doc["method"] == "smc" and doc["fit"]["verdict"] == d.verdict
 
+
+
+def test_stated_choices_read_in_words_on_the_page_and_by_key_in_the_json(tmp_path):
+    """Reference: the report's parameter words (written by hand). A stated choice that names
+    a parameter by key reads in words on the page; identification.json keeps the key."""
+    import dataclasses
+
+    res = short_case(seed=11, method="smc")
+    key = next(n for n in res.names if n.endswith("_suspension_N_m"))
+    res = dataclasses.replace(res, choices=res.choices + (f"(most: {key})",))
+    write_report(res, tmp_path)
+    page = unescape((tmp_path / "report.html").read_text())
+    axle = key.split("_")[0]
+    assert f"(most: {axle} suspension stiffness" in page and f"(most: {key})" not in page
+    assert f"(most: {key})" in json.loads((tmp_path / "identification.json").read_text())[
+        "choices"]

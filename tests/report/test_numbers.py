@@ -27,6 +27,7 @@ def test_digits_per_quantity(value, q, text):
                                     ("pitch_inertia_kg_m2", numbers.INERTIA),
                                     ("added_mass_kg_m2", numbers.AREA_MASS),
                                     ("mass_kg_m", numbers.LINE_MASS),
+                                    ("polar_mass_kg_m", numbers.LINE_INERTIA),
                                     ("EI_Nm2", numbers.FLEXURAL_RIGIDITY),
                                     ("static_peak_Nm", numbers.MOMENT),
                                     ("band_cycles_m", numbers.WAVENUMBER)])
@@ -70,7 +71,7 @@ def test_a_word_goes_before_the_unit_suffix(key, word, out, shown):
 @pytest.mark.parametrize("key", ["measured_Hz", "x Hz", "error_pct", "max |error| %",
                                  "change pct", "deck.E_Pa", "k_N_m", "c_Ns_m", "m_kg",
                                  "rho_kg_m3", "mu_kg_m2", "v_kmh", "a_m_s2", "t_s", "t, s",
-                                 "F_N", "L_m", "m_kg_m", "EI_Nm2",
+                                 "F_N", "L_m", "m_kg_m", "EI_Nm2", "pitch_inertia_kg_m2",
                                  "M_Nm", "band_cycles_m"])
 def test_the_word_keeps_every_suffix_quantity(key):
     """Every unit suffix of the key convention (one per quantity, written by hand): the key

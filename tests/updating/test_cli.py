@@ -132,7 +132,8 @@ def test_ccc_axial_point_outside_physical_range(data, capsys, tmp_path):
 
 
 def test_run_update_function_reports_bad_model_path(capsys, tmp_path):
-    """``run_update`` (used by update_model.py) returns 2 with one line for a missing model."""
+    """``run_update`` (``fe-update update`` as a function) returns 2 with one line for a
+    missing model."""
     from fe_update.cli.update import run_update
 
     rc = run_update([str(tmp_path / "x.xlsx"), "--model", str(tmp_path / "missing.toml")])
