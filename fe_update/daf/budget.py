@@ -8,6 +8,11 @@ min(1/(20 f_cap), 1/(10 v n_max), L/(v min_steps)), so a passage has at most
 (run-up + L + vehicle length) · max(20 f_cap / v, 10 n_max, min_steps / L) steps.
 Steps: cells × samples × that bound. Memory: one cell's passage batch (``jobs`` of them at
 once in worker processes; every cell of a ``model_comparison``, which keeps their responses).
+A cell streams its samples in chunks whose histories stay within
+:data:`~fe_update.daf.cells.MEMORY_BUDGET_BYTES` (:func:`~fe_update.daf.cells.run_cell`), so
+the batch is one chunk. A chunk holds budget / (8 steps channels) samples at the steps the
+cell runs, which lie below the bound by at most STEP_BOUND_MARGIN; the chunk is taken that
+much larger than at the bound, so that it bounds the real one.
 Measured on the shipped studies: the step bound is 1.5–2.3 times the steps run, the memory
 bound 2.3–4.9 times the peak (``tests/hostile/test_budget.py``).
 """
@@ -18,6 +23,7 @@ from pathlib import Path
 
 from fe_update.budget import Estimate
 from fe_update.conventions import kmh_to_m_s
+from fe_update.daf import cells
 from fe_update.daf.study_file import DEFAULT_SPEED_KMH, StudyFile
 from fe_update.scenario import build_vehicle
 from fe_update.scenario.budget import BASE_BYTES, passage_estimate
@@ -25,6 +31,8 @@ from fe_update.scenario.build import bridge_model
 
 #: extra stations of a cell that keeps its response (L/4, L/2, 3L/4)
 KEPT_STATIONS = 3
+#: the step bound over the steps a cell runs, at most (measured 1.5-2.3 on the shipped studies)
+STEP_BOUND_MARGIN = 4.0
 
 
 def _vehicles(study: StudyFile) -> list:
@@ -89,13 +97,18 @@ def study_estimate(study: StudyFile, n_cells: int, source: str = "study",
                                 min(spans))
     n_stations = (s.span_stations if s.daf_over == "span" else 1) + KEPT_STATIONS
     n_modes = max(list(study.grid.bridge_modes or []) + [study.bridge.modes])
+    channels = cells.history_channels(n_stations, n_wheels, n_modes if study.bridge.is_fe else 0,
+                                      _vehicle_dofs(study))
+    chunk = int(min(s.samples, max(1.0, STEP_BOUND_MARGIN * cells.MEMORY_BUDGET_BYTES
+                                   // (8.0 * n_steps * channels))))
     cell = passage_estimate(
-        "one cell", n_batch=s.samples, n_steps=n_steps, n_wheels=n_wheels, n_modes=n_modes,
+        "one chunk of a cell", n_batch=chunk, n_steps=n_steps, n_wheels=n_wheels, n_modes=n_modes,
         n_stations=n_stations, road=study.road, length_m=length,
         vehicle_length_m=vehicle_length, vehicle_dofs=_vehicle_dofs(study), base_bytes=0.0)
     at_once = n_cells if s.type == "model_comparison" else min(s.jobs, n_cells)
     return Estimate(
         what=(f"{source}: the {s.type} study ({n_cells} cell(s) x {s.samples:,} samples x up to "
               f"{n_steps:,.0f} time steps)"),
-        memory_bytes=cell.memory_bytes * at_once + BASE_BYTES, steps=cell.steps * n_cells,
+        memory_bytes=cell.memory_bytes * at_once + BASE_BYTES,
+        steps=cell.steps / chunk * s.samples * n_cells,
         hint="use fewer samples or grid values, a larger solver.dt_s or road.dx_m")

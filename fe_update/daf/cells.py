@@ -221,15 +221,20 @@ def cell_setup(study: StudyFile, cb: CellBridge, *, vehicle_spec=None, speed_kmh
                      keep_response)
 
 
+def history_channels(n_outputs: int, n_wheels: int, n_moment_modes: int = 0,
+                     n_kept_dofs: int = 0) -> int:
+    """Histories a passage records per time step: 5 per output station, 2 per wheel, the
+    modal coordinates of a moment response, 3 per vehicle DOF of a kept response."""
+    return 5 * n_outputs + 2 * n_wheels + n_moment_modes + 3 * n_kept_dofs
+
+
 def _chunk_size(setup: CellSetup, n_samples: int) -> int:
     """Samples per VBI batch so that the recorded histories stay within the memory budget."""
     p = setup.cb.length_m + setup.vehicle.length_m + setup.road.run_up_m()
     n_steps = p / (setup.speed_m_s * setup.dt_s) + 2
-    per_channel = 5 * setup.outputs_xy.shape[0] + 2 * setup.vehicle.n_wheels
-    if setup.cb.moment_modes is not None:
-        per_channel += setup.cb.bridge.n_modes
-    if setup.keep_response:
-        per_channel += 3 * setup.vehicle.n_dof
+    moment = setup.cb.bridge.n_modes if setup.cb.moment_modes is not None else 0
+    per_channel = history_channels(setup.outputs_xy.shape[0], setup.vehicle.n_wheels, moment,
+                                   setup.vehicle.n_dof if setup.keep_response else 0)
     return int(np.clip(MEMORY_BUDGET_BYTES // (8 * n_steps * per_channel), 1, n_samples))
 
 

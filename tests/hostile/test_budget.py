@@ -142,3 +142,47 @@ def test_update_model_refuses_an_identification_too_large_before_the_updating(tm
     assert "needs about" in err[0] and err[0].startswith("error: field_data/example_bridge.xlsx")
     assert time.process_time() - t0 < 20  # no FE run was started (the updating takes ~25 s)
     assert list(tmp_path.iterdir()) == []
+
+
+_DAF_PEAK = """
+import json, sys
+from pathlib import Path
+import numpy as np
+from fe_update.daf import cells
+from fe_update.daf.budget import study_estimate
+from fe_update.daf.study_file import load_study, parse_study
+from fe_update.scenario.budget import BASE_BYTES
+
+def status(key):
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith(key):
+            return int(line.split()[1]) * 1024
+
+cells.MEMORY_BUDGET_BYTES = float(sys.argv[2])  # a small budget: the cell runs in chunks
+truck = load_study(Path(sys.argv[1]) / "studies" / "span_speed_model1.toml").vehicle.model_dump()
+study = parse_study({
+    "study": {"type": "response_statistics", "samples": int(sys.argv[3]), "seed": 1},
+    "bridge": {"span_m": 20.0, "EI_Nm2": 2.0e10, "mass_kg_m": 8.0e3, "modes": 4},
+    "vehicle": {k: v for k, v in truck.items() if v is not None},
+    "road": {"class": "B", "approach_m": 5.0, "band_cycles_m": [0.05, 1.0], "dx_m": 0.1},
+    "solver": {"f_cap_hz": 20.0, "min_steps": 100}})
+Path("/proc/self/clear_refs").write_text("5")  # reset the high-water mark VmHWM to VmRSS
+before = status("VmRSS")
+cells.run_cell(study, np.random.default_rng(3), keep_response=True)
+peak = status("VmHWM") - before
+est = study_estimate(study, 1).memory_bytes - BASE_BYTES
+print(json.dumps({"peak": peak, "estimate": est}))
+"""
+
+
+@pytest.mark.parametrize("budget_mb, samples", [(8, 3000), (32, 600)])
+def test_daf_estimate_bounds_a_chunked_cell(budget_mb, samples):
+    """Reference: the rise of VmHWM (reset before the run) of a fresh process running one
+    DAF cell whose samples stream in chunks of ``budget_mb`` of history. The estimate took
+    every sample as one batch, so ``--samples 100000`` was refused at 110 GiB; it now takes
+    one chunk, and still bounds the measured peak (within 8 x of it)."""
+    proc = subprocess.run([sys.executable, "-c", textwrap.dedent(_DAF_PEAK), str(ROOT),
+                           str(budget_mb * 1e6), str(samples)], capture_output=True, text=True,
+                          cwd=ROOT, check=True)
+    got = json.loads(proc.stdout)
+    assert got["peak"] <= got["estimate"] <= 8.0 * got["peak"], got
