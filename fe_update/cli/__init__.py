@@ -118,6 +118,18 @@ def about(source=None, **by_kind) -> Iterator[None]:
         raise ModelError(f"{source}: {exc}") from None
 
 
+def _reader_gone() -> int:
+    """Exit code 128 + SIGPIPE when stdout's reader has closed the pipe, with stdout sent to
+    /dev/null so that the interpreter's final flush does not fail again (Python docs,
+    "Note on SIGPIPE")."""
+    import os
+    import signal
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    return 128 + signal.SIGPIPE
+
+
 def run_guarded(func, args) -> int:
     """Run a subcommand; user-facing errors become one line and exit code 2, a stopping
     signal one line and 128 + its number (worker processes stopped, outputs released)."""
@@ -148,6 +160,8 @@ def run_guarded(func, args) -> int:
             if isinstance(exc, (InputError, ModelError)):
                 print(f"error: {exc}", file=sys.stderr)
                 return 2
+            if isinstance(exc, BrokenPipeError):  # the reader went away (``| head``)
+                return _reader_gone()
             raise
         finally:
             outputs.end_run()

@@ -37,7 +37,8 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("daf", help="dynamic amplification factor study (Monte Carlo "
                               "over road roughness) with code values beside it")
     p.add_argument("study", type=Path, help="study file (TOML), see docs/daf-study-format.md")
-    p.add_argument("--out", type=Path, required=True, help="output folder (replaced)")
+    p.add_argument("--out", type=Path, required=True, help="output folder (made if missing; an "
+                   "earlier output of this command there is replaced, any other folder refused)")
     p.add_argument("--seed", type=cli_seed, default=None, help="random seed (overrides [study])")
     p.add_argument("--samples", type=int, default=None,
                    help="roughness samples per cell (overrides [study])")

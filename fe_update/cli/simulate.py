@@ -30,7 +30,8 @@ def register(subparsers) -> None:
         "simulate", help="vehicle-bridge interaction passage(s) from a scenario TOML"
     )
     p.add_argument("scenario", help="scenario TOML (see docs/vbi-scenario-keys.md)")
-    p.add_argument("--out", required=True, help="output folder (created; replaced if exists)")
+    p.add_argument("--out", required=True, help="output folder (made if missing; an "
+                   "earlier output of this command there is replaced, any other folder refused)")
     p.add_argument("--seed", type=cli_seed, default=None,
                    help="roughness seed (overrides road.seed)")
     p.add_argument(

@@ -68,3 +68,21 @@ def test_a_band_edge_above_nyquist_is_one_line_before_any_work(flag, capsys, tmp
     assert err.startswith("error: ") and "\n" not in err and "Traceback" not in err
     assert f"{flag} = 80 Hz" in err and "Nyquist frequency 50 Hz" in err
     assert not out.exists()
+
+
+def test_a_closed_pipe_ends_quietly_with_sigpipes_code():
+    """Reference: the shell's convention (128 + SIGPIPE = 141, no message) and Python's note
+    on SIGPIPE. ``fe-update modal M.toml | head`` ended in a BrokenPipeError traceback once
+    the reader had gone; here the reader closes before the first line."""
+    import signal
+    import subprocess
+    import sys
+
+    p = subprocess.Popen([sys.executable, "-m", "fe_update", "modal",
+                          str(ROOT / "models" / "example_bridge.toml")], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    p.stderr.close()
+    assert p.wait(timeout=120) == 128 + signal.SIGPIPE
+    assert err == ""
