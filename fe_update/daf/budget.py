@@ -45,10 +45,11 @@ def _speeds_m_s(study: StudyFile) -> list[float]:
     return [kmh_to_m_s(s) for s in speeds]
 
 
-def _spans_m(study: StudyFile, base_dir: Path) -> list[float]:
-    """Spans a cell may have (m); an FE bridge's are its model file's."""
+def _spans_m(study: StudyFile, base_dir: Path, source: str) -> list[float]:
+    """Spans a cell may have (m); an FE bridge's are its model file's (named by the study
+    file ``source``)."""
     if study.bridge.is_fe:
-        return list(bridge_model(study.bridge, base_dir).geometry.spans_m)
+        return list(bridge_model(study.bridge, base_dir, source).geometry.spans_m)
     return list(study.grid.spans_m or []) + [study.bridge.span_m]
 
 
@@ -90,7 +91,7 @@ def study_estimate(study: StudyFile, n_cells: int, source: str = "study",
     """Memory and steps of ``study`` (read from ``source``; an FE bridge's model path is
     relative to ``base_dir``) with ``n_cells`` cells."""
     s = study.study
-    spans = _spans_m(study, base_dir)
+    spans = _spans_m(study, base_dir, source)
     length = _length_m(study, spans)
     vehicle_length, n_wheels = _vehicle_size(study)
     n_steps = steps_per_passage(study, length, vehicle_length, min(_speeds_m_s(study)),

@@ -64,6 +64,8 @@ def test_cli_smooth_road_report_matches_fryba(tmp_path, capsys):
     (('type = "response_statistics"', 'type = "span_speed"'), "grid.speeds_kmh"),
     (("samples = 3", "samples = 0"), "study.samples"),
     (("axle_loads_N", "axle_loads_N = 1\nx_loads"), "vehicle"),
+    ((f"span_m = {L}\nEI_Nm2 = {EI}\nmass_kg_m = 1.0e4\nmodes = 12",
+      'type = "fe"\nmodel = "missing.toml"\nmodes = 12'), "s.toml: bridge.model"),
 ])
 def test_bad_study_is_one_line_exit_2_and_old_output_kept(tmp_path, capsys, edit, needle):
     """Unknown key, bad value, missing grid: exit 2, one 'error:' line naming the key, no
@@ -78,6 +80,7 @@ def test_bad_study_is_one_line_exit_2_and_old_output_kept(tmp_path, capsys, edit
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and "\n" not in err and "Traceback" not in err
     assert needle in err
+    assert str(study) in err  # the message names the study file
     assert (out / "keep.txt").read_text() == "old"
 
 
