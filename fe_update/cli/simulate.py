@@ -83,14 +83,11 @@ def run(args) -> int:
     keep = res.time_s >= 0
     for j, lab in enumerate(setup.station_labels):
         peak = res.disp_m[:, keep, j].max(axis=1)
-        print(
-            f"x = {lab} m: peak deflection {peak.mean() * 1e3:.4f} mm"
-            + (
-                f" (std {peak.std() * 1e3:.4f} mm over {peak.size} samples)"
-                if peak.size > 1
-                else ""
-            )
-        )
+        if peak.size > 1:  # the mean of the peaks, not the peak of the mean history
+            print(f"x = {lab} m: peak deflection, mean over {peak.size} samples "
+                  f"{peak.mean() * 1e3:.4f} mm (std {peak.std() * 1e3:.4f} mm)")
+        else:
+            print(f"x = {lab} m: peak deflection {peak.mean() * 1e3:.4f} mm")
     lost = res.loss_of_contact.any(axis=0)
     for w, name in enumerate(res.wheel_names):
         if lost[w]:

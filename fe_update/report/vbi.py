@@ -13,6 +13,12 @@ from fe_update.vbi.solver import VBIResponse
 _TIME = "time from entrance (s)"
 
 
+def _legend_beside(ax) -> None:
+    """The legend right of the axes: it never covers a curve, and matplotlib need not search
+    long histories for the best place (it warned that "best" was slow on them)."""
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+
+
 def _save(fig, path: Path) -> Path:
     fig.tight_layout()
     path.write_bytes(kit.figure_png(fig, 110))
@@ -28,7 +34,7 @@ def _station_plot(t, data, labels, ylabel: str) -> plt.Figure:
             m, s = data[:, :, j].mean(0), data[:, :, j].std(0)
             ax.fill_between(t, m - s, m + s, alpha=0.25)
     kit.finish_axes(ax, _TIME, ylabel)
-    ax.legend()
+    _legend_beside(ax)
     return fig
 
 
@@ -38,7 +44,7 @@ def _contact_plot(res: VBIResponse) -> plt.Figure:
         (line,) = ax.plot(res.time_s, res.contact_N[:, :, w].mean(0) / 1e3, label=name)
         ax.axhline(res.static_load_N[:, w].mean() / 1e3, color=line.get_color(), ls="--", lw=0.8)
     kit.finish_axes(ax, _TIME, "contact force (kN), static dashed")
-    ax.legend()
+    _legend_beside(ax)
     return fig
 
 
@@ -47,7 +53,7 @@ def _profile_plot(road) -> plt.Figure:
     ax.plot(road.x_m, road.elevation_m[0, 0] * 1e3, lw=0.8, label="left track")
     ax.plot(road.x_m, road.elevation_m[0, 1] * 1e3, lw=0.8, label="right track")
     kit.finish_axes(ax, "chainage x (m), bridge from 0", "elevation (mm, up +)")
-    ax.legend()
+    _legend_beside(ax)
     return fig
 
 

@@ -36,9 +36,10 @@ def test_spec_example_writes_spec_columns(tmp_path):
     assert (out / "deflection.png").is_file() and (out / "contact_forces.png").is_file()
 
 
-def test_batch_writes_mean_and_std(tmp_path):
+def test_batch_writes_mean_and_std(tmp_path, capsys):
     """Reference: the per-sample runs of the same seed — response.csv is their mean and
-    response_std.csv their standard deviation (numpy over the batch)."""
+    response_std.csv their standard deviation (numpy over the batch); the terminal's peak is
+    the mean of the samples' peaks (not the peak of the mean history), and says so."""
     scn = tmp_path / "s.toml"
     text = SPEC_EXAMPLE.read_text().replace(
         'profile = "smooth"            # smooth | iso8608 '
@@ -58,6 +59,10 @@ def test_batch_writes_mean_and_std(tmp_path):
     )
     np.testing.assert_allclose(std["contact_N_axle1"], res.contact_N[:, keep, 0].std(0), rtol=1e-9)
     assert std["contact_N_axle1"].max() > 0
+    peaks = res.disp_m[:, keep, 0].max(axis=1)
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if "peak deflection" in ln)
+    assert line == (f"x = 12.5 m: peak deflection, mean over 3 samples {peaks.mean() * 1e3:.4f} "
+                    f"mm (std {peaks.std() * 1e3:.4f} mm)")
 
 
 @pytest.mark.parametrize(
