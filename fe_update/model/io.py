@@ -15,7 +15,7 @@ from fe_update.validation import load_toml, validate
 def parse_model(data: dict, source: str = "<model>") -> BridgeModel:
     """Validate a model dictionary (as read from TOML) into a :class:`BridgeModel`; a problem
     is one InputError line naming ``source`` and the key (:func:`fe_update.validation.validate`)."""
-    return validate(BridgeModel, data, source, "shared/spec/bridge-model.md")
+    return validate(BridgeModel, data, source, "the README, section 'Bridge model file'")
 
 
 def load_model(path: str | os.PathLike) -> BridgeModel:

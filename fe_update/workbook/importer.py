@@ -270,7 +270,9 @@ def _file_record(path, table_path, rows, channels, sheet: str,
                          "every channel to one rate (refused otherwise)")
     if resample_hz is None:
         columns = [ch.data * r.scale for r, ch in picked]
-        fs = 1.0 / picked[0][1].dt
+        # a logger's step is written with a few digits (0.01 s): 1 / dt is 100.0000000000021;
+        # 12 significant digits keep any real rate and drop that float error
+        fs = float(f"{1.0 / picked[0][1].dt:.12g}")
     else:
         columns = [_resample(ch, resample_hz, path) * r.scale for r, ch in picked]
         fs = float(resample_hz)

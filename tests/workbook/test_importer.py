@@ -81,7 +81,7 @@ def test_each_format_round_trips_through_a_workbook(tmp_path, writer, name):
     """Reference: the signals written by the format's own library, g converted by hand."""
     data = writer(tmp_path / name)
     wb = import_workbook([data], _map(tmp_path), bridge="B", date="2026-01-01")
-    assert wb.test_info.sampling_rate_hz == pytest.approx(FS)
+    assert wb.test_info.sampling_rate_hz == FS  # exactly: 100.0000000000021 was written
     assert [s.sensor_id for s in wb.sensors] == ["S1", "S2", "S3"]
     np.testing.assert_allclose(wb.ambient.data, _expected(), rtol=1e-6, atol=1e-12)
     from fe_update.workbook import write_workbook

@@ -128,6 +128,7 @@ def test_template_layout(tmp_path):
                     "lowpass_hz"]
     text = " ".join(str(c) for r in book["instructions"].iter_rows(values_only=True) for c in r)
     assert "case-insensitive" in text and "m/s2" in text
+    assert all(key in text for key in keys)  # every test_info key is explained
     book.close()
 
 
