@@ -16,7 +16,9 @@ class IdentificationResult:
 
     names : vehicle-file keys of the identified parameters; aliases : the thesis-style symbols
     (``kv2``, ``kv21``...); mean, std : (p,) posterior mean and standard deviation;
-    ci95 : (2, p) weighted 2.5 % and 97.5 % quantiles; prior_lower, prior_upper : (p,);
+    ci95 : (2, p) weighted 2.5 % and 97.5 % quantiles; prior_lower, prior_upper : (p,) the
+    prior's 2.5 % and 97.5 % quantiles (smc; its reported sprung masses are derived and have
+    no bounds) or its bounds (bootstrap);
     fixed : parameters held at nominal values (name -> value); time_s : (n,);
     history_mean, history_std : (n, p) progressive estimates; ess : (n,); resampled : (n,) bool;
     log_likelihood : the filter's estimate of log p(measurements); noise_std_m_s2 : (s,);

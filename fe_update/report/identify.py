@@ -68,8 +68,10 @@ def _parameters_html(res: IdentificationResult, truth: dict | None) -> str:
                         "error_pct") if c in df]
     shown = pd.DataFrame({"parameter": [vehicle_parameter_name(n) for n in df["parameter"]],
                           "unit": [q.page_unit for q in per_row], **{c: df[c] for c in cols}})
+    prior = (("prior 2.5 %", "prior 97.5 %") if res.method == "smc"
+             else ("prior lower bound", "prior upper bound"))
     labels = {"ci95_low": "95 % low", "ci95_high": "95 % high", "cov_pct": "std / mean",
-              "prior_lower": "prior low", "prior_upper": "prior high", "error_pct": "error"}
+              "prior_lower": prior[0], "prior_upper": prior[1], "error_pct": "error"}
     return kit.html_table(Block(shown, labels=labels, quantities={
         "parameter": None, "unit": None, "alias": None, "status": None,
         **{c: per_row for c in _PER_ROW if c in df}}))

@@ -199,10 +199,18 @@ def identification_summary(res, truth: dict | None = None) -> list[str]:
     out = [s for s in (_axle_sentence(res), _other_parameters_sentence(res)) if s]
     resid = res.measured_acc_m_s2 - res.predicted_acc_m_s2
     ratio = 100 * np.sqrt(np.mean(resid ** 2) / np.mean(res.measured_acc_m_s2 ** 2))
+    n_s = len(res.sensor_ids)
+    diag = getattr(res, "diagnostics", None)
+    if diag is not None:  # the fit diagnostics' own ratio, which the verdict quotes
+        per_sensor = 100 * np.asarray(diag.misfit, float)
+    else:
+        per_sensor = 100 * np.sqrt(np.mean(resid ** 2, axis=0) / np.maximum(
+            np.mean(res.measured_acc_m_s2 ** 2, axis=0), 1e-300))
+    worst = (f" (per sensor at most {pct(float(per_sensor.max()))}, at "
+             f"{res.sensor_ids[int(np.argmax(per_sensor))]})" if n_s > 1 else "")
     out.append(f"Re-simulated with the posterior mean, the passage leaves a residual of "
-               f"{pct(ratio)} of the measured acceleration RMS at the "
-               f"{count_word(len(res.sensor_ids))} sensor"
-               f"{'s' if len(res.sensor_ids) != 1 else ''}.")
+               f"{pct(ratio)} of the measured acceleration RMS over the "
+               f"{count_word(n_s)} sensor{'s' if n_s != 1 else ''} together{worst}.")
     if getattr(res, "method", "bootstrap") == "smc":
         out.append(f"The tempered SMC ({res.n_particles} particles) reached the posterior in "
                    f"{res.ess.size} stages.")

@@ -31,6 +31,8 @@ def test_smc_report_has_fit_prior_posterior_and_predictive_band(tmp_path):
     assert len(sheets["progressive"]) == res.ess.size
     html = unescape((tmp_path / "report.html").read_text())
     assert d.verdict in html and "What it assumed" in html
+    # the smc prior columns are its quantiles (a 95 % high above a "prior high" read as a bug)
+    assert "prior 2.5 %" in html and "prior 97.5 %" in html and "prior high" not in html
     doc = json.loads((tmp_path / "identification.json").read_text())
     assert doc["method"] == "smc" and doc["fit"]["verdict"] == d.verdict
 

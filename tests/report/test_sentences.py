@@ -82,3 +82,18 @@ def test_choices_name_parameters_in_words_on_the_page():
         "it widens the posterior std by 1.09-2.19 x (most: rear tyre stiffness kt2), which "
         "moved front suspension stiffness kv1 by 0.44 std; front suspension damping cv1 is "
         "held; my_rear_tyre_N_m stays")
+
+
+def test_residual_sentence_says_pooled_and_gives_the_worst_sensor():
+    """Reference: residuals built by hand. Sensor A1 leaves 5 % of its RMS (0.095 against 0.1
+    of the same wave), A2 20 % (0.16 against 0.2); pooled over both: sqrt((0.005^2 + 0.04^2)
+    / (0.1^2 + 0.2^2)) = 18.03 %. The summary quoted only the pooled figure, beside a verdict that
+    quoted the worst sensor, with nothing to say which was which."""
+    res = _identification_result()
+    wave = res.measured_acc_m_s2[:, :1] / 0.1
+    res = dataclasses.replace(res, sensor_ids=("A1", "A2"), noise_std_m_s2=np.array([0.01] * 2),
+                              measured_acc_m_s2=np.hstack([0.1 * wave, 0.2 * wave]),
+                              predicted_acc_m_s2=np.hstack([0.095 * wave, 0.16 * wave]))
+    text = " ".join(identification_summary(res))
+    assert ("a residual of 18.03 % of the measured acceleration RMS over the two sensors "
+            "together (per sensor at most 20.00 %, at A2)") in text, text
