@@ -227,6 +227,28 @@ def _parameters(study: StudyFile) -> dict:
     for label, v in vehicles.items():  # one row per given setting, keyed by its unit
         out.update({f"{label} {k}": val for k, val in v.model_dump().items()
                     if val is not None})
+    return _grid_overrides(study, out, tuple(vehicles))
+
+
+#: grid values -> the settings they replace in every cell (``label`` a vehicle's)
+_GRID_SETTINGS = {"speeds_kmh": "{label} speed_kmh", "lanes_m": "{label} lane_y_m",
+                  "axle_spacings_m": "{label} axle_spacing_m", "classes": "road class",
+                  "settlements_m": "settlement_depth_m", "spans_m": "bridge span_m",
+                  "bridge_modes": "bridge modes", "vehicle_body_modes": "{label} body_modes"}
+
+
+def _grid_overrides(study: StudyFile, settings: dict, labels: tuple[str, ...]) -> dict:
+    """``settings`` with each value the grid replaces shown as the grid's values (the file's
+    value holds in no cell)."""
+    out = dict(settings)
+    for attr, template in _GRID_SETTINGS.items():
+        values = getattr(study.grid, attr)
+        if not values:
+            continue
+        for key in {template.format(label=lab) for lab in labels}:
+            if key in out or "{label}" not in template:
+                out[key] = "varied by the grid: " + ", ".join(f"{v:g}" if isinstance(
+                    v, (int, float)) else str(v) for v in values)
     return out
 
 

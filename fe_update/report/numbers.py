@@ -51,7 +51,7 @@ MASS = Quantity("kg", 4, shown_unit="t", scale=1e-3)
 FORCE = Quantity("N", 4, shown_unit="kN", scale=1e-3)
 MOMENT = Quantity("N·m", 4, shown_unit="kN·m", scale=1e-3)
 LENGTH = Quantity("m", 4)
-SPEED_KMH = Quantity("km/h", 4)
+SPEED_KMH = Quantity("km/h", 1, "fixed")
 TIME = Quantity("s", 4)
 ACCELERATION = Quantity("m/s²", 4)
 DENSITY = Quantity("kg/m³", 4)
@@ -61,6 +61,8 @@ INERTIA = Quantity("kg·m²", 4)
 LINE_INERTIA = Quantity("kg·m²/m", 4)
 FLEXURAL_RIGIDITY = Quantity("N·m²", 4)
 WAVENUMBER = Quantity("cycles/m", 4)
+#: a peak deflection (m), shown in mm
+DEFLECTION = Quantity("m", 4, shown_unit="mm", scale=1e3)
 MAC = Quantity("", 3, "fixed")
 RATIO = Quantity("", 4)
 COUNT = Quantity("", 0, "int")
@@ -77,7 +79,8 @@ _UNITS = (
 )
 _UNIT_SUFFIX = re.compile("|".join(f"(?:{p})" for p, _ in _UNITS))
 #: column-key patterns -> quantity, first match wins
-_SUFFIXES = ((r"inertia.*_kg_m2$", INERTIA), (r"polar_mass_kg_m$", LINE_INERTIA), *_UNITS,
+_SUFFIXES = ((r"inertia.*_kg_m2$", INERTIA), (r"polar_mass_kg_m$", LINE_INERTIA),
+             (r"peak\w*_m$", DEFLECTION), *_UNITS,
              (r"^MAC|MAC\d*$|^MAC ", MAC))
 
 

@@ -121,13 +121,14 @@ def test_fe_study_through_the_command_passes_the_work_budget(model_dir):
 
 def test_report_page_gives_settings_in_words_and_peaks_with_their_unit(model_dir):
     """Reference: the study file's own values, converted by hand (150 kN -> "150.0"; 0.05 and
-    2 cycles/m; a moment in kN·m, a deflection in m). The page listed the vehicle as one
+    2 cycles/m; a moment in kN·m, a deflection in mm). The page listed the vehicle as one
     Python ``key=value`` string, the band as a tuple and the peaks without a unit; the
-    per-girder DAF is its own table beside the grid keys."""
+    per-girder DAF is its own table beside the grid keys; a setting the grid replaces shows
+    the grid's values, not the file's (which holds in no cell)."""
     from fe_update.report.daf import build_html
 
     truck = {**TRUCK, "speed_kmh": 2.0}
-    for response, unit in (("moment", "kN·m"), ("deflection", "m")):
+    for response, unit in (("moment", "kN·m"), ("deflection", "mm")):
         study = _study(kind="lane_roughness", response=response, vehicle=truck,
                        road={"profile": "smooth", "approach_m": 0.0,
                              "band_cycles_m": [0.05, 2.0]},
@@ -138,5 +139,7 @@ def test_report_page_gives_settings_in_words_and_peaks_with_their_unit(model_dir
         row = '<td class="text">{}</td><td class="text">{}</td>'
         assert row.format("vehicle axle loads (kN)", "100.0, 150.0") in page
         assert row.format("road band (cycles/m)", "0.05000 – 2.000") in page
+        # the grid's lanes replace the vehicle's lane_y_m in every cell
+        assert row.format("vehicle lane y (m)", "varied by the grid: 0, 1.2") in page
         assert "speed_kmh=" not in page and "(0.05, 2.0)" not in page
         assert "DAF per girder" in page and "<th>daf mean g4</th>" in page

@@ -14,6 +14,8 @@ from fe_update.report.numbers import FREQUENCY, MAC, MODULUS, PERCENT, STIFFNESS
     (0.000931906, PERCENT, "0.00"), (-12.0002, PERCENT, "-12.00"), (5.275, PERCENT, "5.28"),
     (2.28812e10, MODULUS, "22.88"), (9.015e8, STIFFNESS, "901.5"), (0.999987, MAC, "1.000"),
     (123456.7, FREQUENCY, "123 457"), (3.2e-7, FREQUENCY, "3.200 × 10⁻⁷"),
+    (0.001772, numbers.DEFLECTION, "1.772"), (40.0, numbers.SPEED_KMH, "40.0"),
+    (100.0, numbers.SPEED_KMH, "100.0"),
 ])
 def test_digits_per_quantity(value, q, text):
     """Reference: the numbers written by hand with the rule of the issue (frequencies and
@@ -30,7 +32,9 @@ def test_digits_per_quantity(value, q, text):
                                     ("polar_mass_kg_m", numbers.LINE_INERTIA),
                                     ("EI_Nm2", numbers.FLEXURAL_RIGIDITY),
                                     ("static_peak_Nm", numbers.MOMENT),
-                                    ("band_cycles_m", numbers.WAVENUMBER)])
+                                    ("band_cycles_m", numbers.WAVENUMBER),
+                                    ("static_peak_m", numbers.DEFLECTION),
+                                    ("midspan_peak_mean_m", numbers.DEFLECTION)])
 def test_quantity_from_the_key_convention(key, q):
     """Reference: the project's unit suffixes, written by hand; a pitch inertia (kg·m²) was
     shown as a mass per area (kg/m²) and a mass per length as a length."""
