@@ -68,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
         print("vertical ordinates at the sensors (mass-normalised, 1e-3 m/sqrt(kg)):")
         print("mode  " + "  ".join(f"{s:>9}" for s in sensor_ids))
         for i, row in enumerate(shapes, start=1):
-            print(f"{i:>4}  " + "  ".join(f"{1e3 * v:>9.4f}" for v in row))
+            # + 0.0 turns a -0.0 (a node on the sensor) into 0.0000, not -0.0000
+            print(f"{i:>4}  " + "  ".join(f"{round(1e3 * v, 4) + 0.0:>9.4f}" for v in row))
 
     if args.json:
         payload = {"frequencies_hz": modes.frequencies_hz.tolist(),

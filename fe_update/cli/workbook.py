@@ -83,7 +83,9 @@ def summary(wb: FieldWorkbook) -> str:
             f"{run.lane_y_m:g} m, direction {run.direction:+d}, sheet {run.record_sheet!r} "
             f"({run.record.n_samples} samples, {run.record.duration_s:g} s)"
         )
-    lines.append(f"vehicles: {len(wb.vehicles)} ({', '.join(wb.vehicles) or '-'})")
+    lines.append(f"vehicles: {len(wb.vehicles)}" + ("" if not wb.vehicles else " (" + "; ".join(
+        f"{v.vehicle_id}: axle loads {v.front_axle_load_kN:g} + {v.rear_axle_load_kN:g} kN, "
+        f"spacing {v.axle_spacing_m:g} m" for v in wb.vehicles.values()) + ")"))
     if wb.profile is not None:
         p = wb.profile
         lines.append(

@@ -70,3 +70,14 @@ def test_round_trip(path):
     raw = tomllib.loads(path.read_text())
     assert again.deck.thickness_m == raw["deck"]["thickness_m"]
     assert again.geometry.spans_m == raw["geometry"]["spans_m"]
+
+
+def test_modal_cli_prints_no_negative_zero(capsys):
+    """Reference: the example's sensors on the pier line (x = 12 m) sit on a node of every
+    mode, so their ordinates are zero to the printed digits; they read "0.0000" (five of
+    them read "-0.0000")."""
+    root = Path(__file__).resolve().parents[2]
+    assert main(["modal", str(root / "models" / "example_bridge.toml"), "--sensors",
+                 str(root / "field_data" / "example_bridge.xlsx")]) == 0
+    out = capsys.readouterr().out
+    assert "-0.0000" not in out and " 0.0000" in out

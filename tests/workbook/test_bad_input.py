@@ -343,4 +343,6 @@ def test_good_workbook_passes_the_cli(sheets, xlsx, capsys):
     out = capsys.readouterr().out
     assert "sensors: 3 (S1, S2, S3)" in out
     assert "ambient: 200 samples, 1.99 s" in out
-    assert "runs: 2" in out and "vehicles: 1 (T1)" in out
+    assert "runs: 2" in out
+    # the weighing as the sheet gives it (T1: 60 kN front, 120 kN rear, 4.2 m apart)
+    assert "vehicles: 1 (T1: axle loads 60 + 120 kN, spacing 4.2 m)" in out
