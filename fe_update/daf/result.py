@@ -21,12 +21,15 @@ class _AxesPanel:
 
 @dataclass(frozen=True)
 class ContourPanel(_AxesPanel):
-    """Mean DAF over a 2-D grid: ``z (n_y, n_x)`` on ``x (n_x,)`` and ``y (n_y,)``."""
+    """Mean DAF over a 2-D grid: ``z (n_y, n_x)`` on ``x (n_x,)`` and ``y (n_y,)``.
+    ``y_categories`` (n_y,) names the rows of a categorical y (roughness classes): the grid
+    is then drawn as cells, one row per category, not interpolated between them."""
 
     x: np.ndarray
     y: np.ndarray
     z: np.ndarray
     z_label: str = "mean DAF"
+    y_categories: tuple[str, ...] | None = None
 
 
 @dataclass(frozen=True)

@@ -114,9 +114,10 @@ def roughness_speed(study: StudyFile, progress=None, ctx=None, scheduler=None) -
                             "DAF vs speed per roughness class (band: ± 1 std)", "speed (km/h)")]
     if len(classes) > 1 and len(speeds) > 1:
         panels.append(ContourPanel("daf_contour", "Mean DAF: roughness class × speed",
-                                   "speed (km/h)", "roughness class index (A = 0)", speeds,
+                                   "speed (km/h)", "ISO 8608 roughness class", speeds,
                                    ["ABCDEFGH".index(c) for c in classes],
-                                   grid_values(cells, speeds, classes)))
+                                   grid_values(cells, speeds, classes),
+                                   y_categories=tuple(classes)))
     trends = (grid_trends(cells, speeds, classes, "speed (km/h)", "road class",
                           paired(study), str) if len(speeds) > 1 else [])
     return make_result(study, [cell_row(c) for c in cells.values()], panels, [], [], t0,

@@ -23,7 +23,37 @@ _CODE_STYLE = {"AASHTO LRFD": ("tab:red", "--"), "OHBDC 1983": ("tab:purple", "-
                "IRC:6 RC": ("tab:green", ":"), "IRC:6 steel": ("tab:olive", ":")}
 
 
+def _cell_edges(v: np.ndarray) -> np.ndarray:
+    """(n + 1,) cell edges around the n ascending centres v (midpoints; half steps outside)."""
+    if v.size == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+
+
+def _figure_cells(p: ContourPanel):
+    """A grid with a categorical y (roughness classes) as cells with their values written
+    in: nothing lies between two classes to interpolate."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    z = np.asarray(p.z, float)
+    x = np.asarray(p.x, float)
+    rows = np.arange(len(p.y_categories))
+    mesh = ax.pcolormesh(_cell_edges(x), _cell_edges(rows.astype(float)), z, cmap="viridis",
+                         shading="flat")
+    mid = 0.5 * (np.nanmin(z) + np.nanmax(z))
+    for i in rows:
+        for j in range(x.size):
+            ax.text(x[j], i, f"{z[i, j]:.3f}", ha="center", va="center", fontsize=7,
+                    color="white" if z[i, j] < mid else "black")
+    ax.set_yticks(rows, p.y_categories)
+    fig.colorbar(mesh, ax=ax, label=p.z_label)
+    kit.finish_axes(ax, p.x_label, p.y_label, p.title, title_size=10, grid=None)
+    return fig
+
+
 def _figure_contour(p: ContourPanel):
+    if p.y_categories is not None:
+        return _figure_cells(p)
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     z = np.asarray(p.z, float)
     cs = ax.contourf(p.x, p.y, z, levels=14, cmap="viridis")

@@ -143,3 +143,26 @@ def test_report_page_gives_settings_in_words_and_peaks_with_their_unit(model_dir
         assert row.format("vehicle lane y (m)", "varied by the grid: 0, 1.2") in page
         assert "speed_kmh=" not in page and "(0.05, 2.0)" not in page
         assert "DAF per girder" in page and "<th>daf mean g4</th>" in page
+
+
+def test_a_categorical_grid_is_drawn_as_cells_with_their_values():
+    """Reference: the panel's own grid (3 classes x 4 speeds, values by hand). The
+    roughness x speed figure interpolated contours between the class indices (A = 0, B = 1),
+    where no road lies; it now draws one cell per class and speed, with its value."""
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import QuadMesh
+
+    from fe_update.daf.result import ContourPanel
+    from fe_update.report.daf import _figure_contour
+
+    z = np.array([[1.1, 1.2, 1.3, 1.4], [1.5, 1.6, 1.7, 1.8], [1.9, 2.0, 2.1, 2.2]])
+    panel = ContourPanel("c", "t", "speed (km/h)", "class", [40.0, 60.0, 80.0, 100.0],
+                         [0, 1, 2], z, y_categories=("A", "B", "C"))
+    fig = _figure_contour(panel)
+    ax = fig.axes[0]
+    mesh = next(c for c in ax.collections if isinstance(c, QuadMesh))
+    np.testing.assert_array_equal(np.asarray(mesh.get_array()).reshape(3, 4), z)
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["A", "B", "C"]
+    assert sorted(t.get_text() for t in ax.texts) == sorted(f"{v:.3f}" for v in z.ravel())
+    assert not any(type(c).__name__ == "QuadContourSet" for c in ax.collections)
+    plt.close(fig)
