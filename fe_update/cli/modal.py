@@ -18,6 +18,9 @@ import numpy as np
 from fe_update.errors import InputError
 from fe_update.finite import require_finite
 
+#: the unit of the mode shapes written (mass-normalised, phi^T M phi = 1)
+SHAPES_UNIT = "m/sqrt(kg), mass-normalised"
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("modal", help="natural frequencies and mode shapes of a bridge model")
@@ -65,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     for i, (f, d) in enumerate(zip(modes.frequencies_hz, modes.descriptions), start=1):
         print(f"{i:>4}  {f:>12.4f}  {d}")
     if shapes is not None:
-        print("vertical ordinates at the sensors (mass-normalised, 1e-3 m/sqrt(kg)):")
+        print(f"vertical ordinates at the sensors ({SHAPES_UNIT}, x 1e-3):")
         print("mode  " + "  ".join(f"{s:>9}" for s in sensor_ids))
         for i, row in enumerate(shapes, start=1):
             # + 0.0 turns a -0.0 (a node on the sensor) into 0.0000, not -0.0000
@@ -76,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
                    "descriptions": list(modes.descriptions), "sensor_ids": sensor_ids}
         if shapes is not None:
             payload["shapes"] = shapes.tolist()
+            payload["shapes_unit"] = SHAPES_UNIT
         with outputs.staged() as tmp:
             tmp["--json"].write_text(json.dumps(payload, indent=2), encoding="utf-8")
     return 0

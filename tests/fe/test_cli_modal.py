@@ -51,7 +51,7 @@ def test_modal_json_frequencies_match_opensees(tmp_path, capsys):
     peer = opensees_modes(load_model(EXAMPLE), n_modes=4)
     np.testing.assert_allclose(data["frequencies_hz"], peer.frequencies_hz, rtol=0.01)
     shapes = np.array(data["shapes"])
-    assert shapes.shape == (4, 3)
+    assert shapes.shape == (4, 3) and data["shapes_unit"] == "m/sqrt(kg), mass-normalised"
     i_bend = data["descriptions"].index("vertical bending 1")
     i_tors = data["descriptions"].index("torsion 1")
     assert shapes[i_bend, 0] == pytest.approx(shapes[i_bend, 1], rel=1e-6)

@@ -73,9 +73,9 @@ def test_round_trip(path):
 
 
 def test_modal_cli_prints_no_negative_zero(capsys):
-    """Reference: the example's sensors on the pier line (x = 12 m) sit on a node of every
-    mode, so their ordinates are zero to the printed digits; they read "0.0000" (five of
-    them read "-0.0000")."""
+    """Reference: symmetry. The example's sensors at midspan (x = 12 m of its 24 m) sit on a
+    node of every antisymmetric mode (bending 2, ...), so their ordinates there are zero to
+    the printed digits; they read "0.0000" (five of them read "-0.0000")."""
     root = Path(__file__).resolve().parents[2]
     assert main(["modal", str(root / "models" / "example_bridge.toml"), "--sensors",
                  str(root / "field_data" / "example_bridge.xlsx")]) == 0
