@@ -25,7 +25,7 @@ def run(args: argparse.Namespace) -> int:
     from fe_update.fe import modal_analysis
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs
-    from fe_update.report.vtu import write_vtu
+    from fe_update.report.vtu import warp_factor, write_vtu
 
     if not 1 <= args.modes <= 200:
         raise InputError(f"--modes {args.modes}: expected 1..200")
@@ -36,5 +36,7 @@ def run(args: argparse.Namespace) -> int:
         paths = write_vtu(modes, tmp["--vtu"])
     print(f"wrote {len(paths) - 1} modes ({modes.frequencies_hz[0]:.4g} to "
           f"{modes.frequencies_hz[-1]:.4g} Hz) of {modes.bridge.mesh.n_nodes} nodes to "
-          f"{args.vtu}/ (open modes.pvd in ParaView)")
+          f"{args.vtu}/ (open modes.pvd in ParaView; the shapes are mass-normalised, so "
+          f"Warp By Vector on 'displacement' with a scale factor of about "
+          f"{warp_factor(modes):g})")
     return 0

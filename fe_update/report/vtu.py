@@ -38,6 +38,18 @@ def node_displacements(modes) -> np.ndarray:
     return np.asarray(full).T.reshape(modes.n_modes, -1, DOFS_PER_NODE)
 
 
+def warp_factor(modes, fraction: float = 0.05) -> float:
+    """A ParaView "Warp By Vector" scale that shows the largest translation of any mode as
+    ``fraction`` of the model's longest extent (one significant digit): the shapes are
+    mass-normalised (m/sqrt(kg)), so at scale 1 a mode moves the deck by millimetres."""
+    nodes = np.asarray(modes.bridge.mesh.nodes, float)
+    extent = float(np.max(np.ptp(nodes, axis=0)))
+    largest = float(np.max(np.abs(node_displacements(modes)[:, :, UX:UZ + 1])))
+    if largest <= 0.0 or extent <= 0.0:
+        return 1.0
+    return float(f"{fraction * extent / largest:.0e}")
+
+
 def mode_mesh(modes, k: int, nodal: np.ndarray | None = None) -> meshio.Mesh:
     """Mode ``k`` (0-based) on the mesh as a :class:`meshio.Mesh`."""
     u = node_displacements(modes)[k] if nodal is None else nodal

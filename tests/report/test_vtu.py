@@ -38,6 +38,11 @@ def test_export_reads_back_as_the_modal_analysis(tmp_path, capsys):
         assert m.field_data["frequency_hz"][0] == modes.frequencies_hz[k]
     entries = ET.parse(out / "modes.pvd").getroot().findall(".//DataSet")
     assert [e.get("file") for e in entries] == [f.name for f in files]
+    # the printed warp factor shows the largest translation read back as ~5 % of the deck
+    factor = float(capsys.readouterr().out.split("scale factor of about ")[1].rstrip(")\n"))
+    largest = max(np.abs(meshio.read(f).point_data["displacement"]).max() for f in files)
+    extent = np.ptp(bridge.mesh.nodes, axis=0).max()
+    assert 0.03 <= factor * largest / extent <= 0.08
 
 
 def test_export_bad_modes_is_one_line(tmp_path, capsys):
