@@ -131,7 +131,10 @@ STUDIES = [
     ("dx_tiny", 'class = "B"', 'class = "B"\ndx_m = 1e-9\nband_cycles_m = [0.05, 0.1]',
      ["needs about", "TiB"]),
     ("EI_inf", "EI_Nm2 = 3.5e10", "EI_Nm2 = inf", ["bridge.EI_Nm2", "finite"]),
-    ("samples_huge", "samples = 50", "samples = 100000", ["needs about", "GiB"]),
+    # 10^5 samples stream in chunks: about 1.4 GiB, within the default limit (and the
+    # README's benchmark), so it is refused only below that (--max-memory-gb 0.5, below)
+    ("samples_huge", "samples = 50", "samples = 100000", ["needs about", "GiB",
+                                                         "--max-memory-gb"]),
     ("steps_budget", "[road]", "[solver]\ndt_s = 1e-8\n[road]", ["time steps", "--max-steps"]),
     ("mass_vanishing", "mass_kg_m = 10000.0", "mass_kg_m = 1e-300", ["NaN or infinite"]),
     ("speed_string", "speed_kmh = 60.0", 'speed_kmh = "60"', ["vehicle.speed_kmh"]),
@@ -151,6 +154,8 @@ def test_hostile_study_is_one_line(case, tmp_path, capsys):
         args += ["--samples", "4"]
     if case[0] == "steps_budget":
         args += ["--max-memory-gb", "1e6"]  # so that the step limit is the one reached
+    if case[0] == "samples_huge":
+        args += ["--max-memory-gb", "0.5"]
     assert main(args) == 2
     line = one_error_line(capsys)
     assert str(path) in line, line
