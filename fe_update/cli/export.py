@@ -25,18 +25,19 @@ def run(args: argparse.Namespace) -> int:
     from fe_update.fe import modal_analysis
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs
-    from fe_update.report.vtu import warp_factor, write_vtu
+    from fe_update.report.vtu import node_displacements, warp_factor, write_vtu
 
     if not 1 <= args.modes <= 200:
         raise InputError(f"--modes {args.modes}: expected 1..200")
     outputs = RunOutputs([args.model])  # checked and locked before any work
     outputs.folder(args.vtu, "--vtu")
     modes = modal_analysis(load_model(args.model), n_modes=args.modes)
+    nodal = node_displacements(modes)  # once, for the files and the warp factor
     with outputs.staged() as tmp:
-        paths = write_vtu(modes, tmp["--vtu"])
+        paths = write_vtu(modes, tmp["--vtu"], nodal)
     print(f"wrote {len(paths) - 1} modes ({modes.frequencies_hz[0]:.4g} to "
           f"{modes.frequencies_hz[-1]:.4g} Hz) of {modes.bridge.mesh.n_nodes} nodes to "
           f"{args.vtu}/ (open modes.pvd in ParaView; the shapes are mass-normalised, so "
           f"Warp By Vector on 'displacement' with a scale factor of about "
-          f"{warp_factor(modes):g})")
+          f"{warp_factor(modes, nodal=nodal):g})")
     return 0

@@ -38,13 +38,14 @@ def node_displacements(modes) -> np.ndarray:
     return np.asarray(full).T.reshape(modes.n_modes, -1, DOFS_PER_NODE)
 
 
-def warp_factor(modes, fraction: float = 0.05) -> float:
+def warp_factor(modes, fraction: float = 0.05, nodal: np.ndarray | None = None) -> float:
     """A ParaView "Warp By Vector" scale that shows the largest translation of any mode as
     ``fraction`` of the model's longest extent (one significant digit): the shapes are
     mass-normalised (m/sqrt(kg)), so at scale 1 a mode moves the deck by millimetres."""
     nodes = np.asarray(modes.bridge.mesh.nodes, float)
     extent = float(np.max(np.ptp(nodes, axis=0)))
-    largest = float(np.max(np.abs(node_displacements(modes)[:, :, UX:UZ + 1])))
+    nodal = node_displacements(modes) if nodal is None else nodal
+    largest = float(np.max(np.abs(nodal[:, :, UX:UZ + 1])))
     if largest <= 0.0 or extent <= 0.0:
         return 1.0
     return float(f"{fraction * extent / largest:.0e}")
@@ -76,12 +77,13 @@ def _pvd(names: list[str]) -> str:
             f"  <Collection>\n{entries}  </Collection>\n</VTKFile>\n")
 
 
-def write_vtu(modes, folder: str | os.PathLike) -> list[Path]:
+def write_vtu(modes, folder: str | os.PathLike, nodal: np.ndarray | None = None) -> list[Path]:
     """Write ``mode_XX.vtu`` for every mode and ``modes.pvd`` into ``folder`` (made if
-    missing); returns the paths, the collection last."""
+    missing); returns the paths, the collection last. ``nodal``: the modes'
+    :func:`node_displacements`, when the caller has them already."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    nodal = node_displacements(modes)
+    nodal = node_displacements(modes) if nodal is None else nodal
     width = max(2, len(str(modes.n_modes)))
     paths = []
     for k in range(modes.n_modes):
