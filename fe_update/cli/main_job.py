@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 from pathlib import Path
 
 from fe_update.errors import InputError
@@ -159,20 +158,19 @@ def write_all(update_result, identifications, out: Path, inputs=(), failures=())
     from fe_update.report import kit, write_update_outputs
     from fe_update.report.identify import figure_jobs, write_failure, write_pages, write_tables
 
-    # every run's plots in one pool of every core, drawn while the updating's outputs and
-    # the runs' tables are written (the load average still counts the identification's
-    # own, now idle, workers)
+    # every figure of the job (the updating's and every run's) in one pool, drawn while the
+    # updating's outputs and the runs' tables are written
     jobs = {res.run_id: figure_jobs(res) for res in identifications}
-    with staged_folder(out, inputs) as tmp, kit.FigureRenderer(os.cpu_count()) as figures:
+    with staged_folder(out, inputs) as tmp, kit.FigureRenderer() as figures:
         for run_id, run_jobs in jobs.items():
             figures.submit({(run_id, n): job for n, job in run_jobs.items()})
-        write_update_outputs(update_result, tmp)
+        write_update_outputs(update_result, tmp, figures)
         if identifications or failures:
             folder = tmp / "identification"
             folder.mkdir()
             for res in identifications:
                 write_tables(res, folder / res.run_id)
-            drawn = figures.results()
+            drawn = figures.results([(r, n) for r, run_jobs in jobs.items() for n in run_jobs])
             for res in identifications:
                 write_pages(res, folder / res.run_id,
                             {n: drawn[(res.run_id, n)] for n in jobs[res.run_id]})

@@ -11,6 +11,7 @@ files, never windows, and no other module calls ``matplotlib.use``.
 
 from __future__ import annotations
 
+from contextlib import nullcontext
 from pathlib import Path
 
 import matplotlib
@@ -27,11 +28,13 @@ __all__ = ["SHEETS", "all_figures", "render_html", "report_tables", "write_figur
            "write_html", "write_update_outputs", "write_xlsx"]
 
 
-def write_update_outputs(res, folder: str | Path) -> dict[str, Path]:
+def write_update_outputs(res, folder: str | Path, figures=None) -> dict[str, Path]:
     """Write ``<name>.updated.toml``, ``report.xlsx``, ``report.html``, ``figures/*.png`` and
     ``paraview/`` (the calibrated modes as .vtu) into ``folder`` (which must exist; the CLI
     makes it a temporary folder). Figures are drawn in worker processes while the modal
-    analysis of the calibrated model, the xlsx and the .vtu files are made here."""
+    analysis of the calibrated model, the xlsx and the .vtu files are made here:
+    ``figures``, a caller's :class:`~fe_update.report.kit.FigureRenderer` (the main job
+    draws every figure of the run in one pool), else one of its own."""
     from fe_update.model import save_model
     from fe_update.report.kit import FigureRenderer
     from fe_update.report.update_figures import deck_jobs, deck_shapes, figure_jobs, updated_modes
@@ -39,14 +42,16 @@ def write_update_outputs(res, folder: str | Path) -> dict[str, Path]:
 
     folder = Path(folder)
     model_path = folder / f"{res.initial_model.name}.updated.toml"
-    with FigureRenderer() as figures:
-        figures.submit(figure_jobs(res))
+    with nullcontext(figures) if figures is not None else FigureRenderer() as renderer:
+        jobs = figure_jobs(res)
+        renderer.submit(jobs)
         modes, index = updated_modes(res)
-        figures.submit(deck_jobs(deck_shapes(res, modes, index)))
+        decks = deck_jobs(deck_shapes(res, modes, index))
+        renderer.submit(decks)
         save_model(res.updated_model, model_path)
         paths = {"model": model_path, "xlsx": write_xlsx(res, folder / "report.xlsx")}
         vtu = write_vtu(modes, folder / "paraview")
-        pngs = figures.results()
+        pngs = renderer.results([*jobs, *decks])
     paths["html"] = write_html(res, pngs, folder / "report.html",
                                [f"paraview/{p.name}" for p in vtu])
     paths.update({f"figure:{k}": v for k, v in write_figures(pngs, folder / "figures").items()})

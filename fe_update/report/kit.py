@@ -125,16 +125,48 @@ def _render_job(job) -> bytes:
     return figure_png(make(*args), dpi, tight)
 
 
-def free_cores() -> int:
-    """Cores not already busy (``cpu_count`` minus the 1-minute load average, at least 1):
-    on a machine that other jobs keep busy, worker processes only add their start-up and
-    copy-on-write cost, so figures are then drawn here (as ``make -l`` does)."""
+def free_cores(interval_s: float = 0.05) -> int:
+    """Cores not busy now: ``cpu_count`` minus the cores the machine's other processes keep
+    busy (:func:`busy_cores`, at least 1 left). On a machine that other jobs keep busy,
+    worker processes only add their start-up and copy-on-write cost, so figures are then
+    drawn here (as ``make -l`` does)."""
     n = os.cpu_count() or 1
+    return max(1, min(n, n - int(busy_cores(interval_s) + 0.5)))
+
+
+def busy_cores(interval_s: float = 0.05) -> float:
+    """Cores in use over the next ``interval_s`` (Linux ``/proc/stat``), else the 1-minute
+    load average. Not the load average where it can be avoided: it still counts, for about a
+    minute, the workers of this command's previous stage (the FE runs, the identification),
+    which are idle by the time the figures are drawn."""
+    import time
+
     try:
-        busy = int(os.getloadavg()[0])
-    except OSError:
-        busy = 0
-    return max(1, min(n, n - busy))
+        before = Path("/proc/stat").read_text()
+        time.sleep(interval_s)
+        after = Path("/proc/stat").read_text()
+        return busy_from_stat(before, after, os.cpu_count() or 1)
+    except (OSError, ValueError, IndexError):
+        try:
+            return os.getloadavg()[0]
+        except OSError:
+            return 0.0
+
+
+def busy_from_stat(before: str, after: str, n_cpus: int) -> float:
+    """Busy cores between two readings of ``/proc/stat`` (its first, all-CPU line: user nice
+    system idle iowait irq softirq steal ... in clock ticks): n_cpus x the fraction of ticks
+    not idle and not waiting for I/O (proc(5))."""
+    def ticks(text):
+        fields = [int(v) for v in text.splitlines()[0].split()[1:9]]
+        return sum(fields), fields[3] + fields[4]
+
+    total0, idle0 = ticks(before)
+    total1, idle1 = ticks(after)
+    elapsed = total1 - total0
+    if elapsed <= 0:
+        return 0.0
+    return n_cpus * max(0.0, 1.0 - (idle1 - idle0) / elapsed)
 
 
 def _one_thread_per_worker() -> None:
@@ -163,6 +195,7 @@ class FigureRenderer:
         self.workers = workers or free_cores()
         self._jobs: dict[str, tuple] = {}
         self._futures: dict = {}
+        self._done: dict = {}  # drawn here (no pool), so that results() draws each once
         self._pool = None
         if self.workers > 1 and "fork" in mp.get_all_start_methods():
             from concurrent.futures import ProcessPoolExecutor
@@ -176,10 +209,17 @@ class FigureRenderer:
             if self._pool is not None:
                 self._futures[name] = self._pool.submit(_render_job, job)
 
-    def results(self) -> dict[str, bytes]:
+    def results(self, names=None) -> dict[str, bytes]:
+        """name -> PNG bytes of the jobs ``names`` (default every job submitted)."""
+        names = list(self._jobs) if names is None else list(names)
         if self._pool is None:
-            return {name: _render_job(job) for name, job in self._jobs.items()}
-        return {name: self._futures[name].result() for name in self._jobs}
+            return {name: self._drawn(name) for name in names}
+        return {name: self._futures[name].result() for name in names}
+
+    def _drawn(self, name) -> bytes:
+        if name not in self._done:
+            self._done[name] = _render_job(self._jobs[name])
+        return self._done[name]
 
     def __enter__(self) -> Self:
         return self

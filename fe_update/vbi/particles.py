@@ -26,6 +26,12 @@ benchmarks/vbi_particle_batch.py).
   it is sequential in time and holds a few values per member, so as numpy calls it would
   cost their overhead, not their arithmetic.
 
+- The members are advanced in contiguous pieces, one per thread of the process's BLAS pool
+  (:func:`particle_threads`: every core by default, one in a worker process), side by side:
+  each piece's block products run on one BLAS thread and the compiled recursion releases
+  the GIL, so the threads share nothing but the block kernels (built once, under a lock).
+  No member's arithmetic depends on the others, so the numbers do not depend on the split.
+
 Arrays of the block loop have the batch axis LAST (contiguous rows of n_batch values, the
 fast layout of the block products); the result is returned batch first. Cost per
 step and member: about 100 flops in the compiled recursion; per block a few products of
@@ -37,6 +43,9 @@ amplify round-off.
 
 from __future__ import annotations
 
+import itertools
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numba
@@ -51,6 +60,8 @@ _MAX_CONDITION = 1e8
 #: bytes of block kernels kept per passage and set of output levels (the rest is rebuilt per
 #: call)
 CACHE_BYTES = 256 * 2**20
+#: fewest members per thread of a batch (:func:`member_pieces`)
+MIN_PIECE = 32
 
 
 @dataclass(frozen=True)
@@ -243,6 +254,7 @@ class BlockKernels:
     station_phi: np.ndarray
     blocks: dict = field(default_factory=dict)
     nbytes: int = 0
+    lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     @classmethod
     def of(cls, system: CoupledSystem, levels: np.ndarray) -> BlockKernels:
@@ -257,14 +269,21 @@ class BlockKernels:
         return entry
 
     def at(self, k0: int, ks: np.ndarray, out_levels: np.ndarray):
-        """The kernels of the block of levels ks (after level k0)."""
-        if k0 in self.blocks:
-            return self.blocks[k0]
-        parts = _block_bridge(self.kern, self.phi[ks], self.station_phi, out_levels)
-        size = sum(a.nbytes for a in parts)
-        if self.nbytes + size <= CACHE_BYTES:
-            self.blocks[k0] = parts
-            self.nbytes += size
+        """The kernels of the block of levels ks (after level k0). The member pieces of one
+        batch ask for the same block at about the same time: one builds it, the others
+        wait for it (the lock), so a block is built once."""
+        parts = self.blocks.get(k0)
+        if parts is not None:
+            return parts
+        with self.lock:
+            parts = self.blocks.get(k0)
+            if parts is not None:
+                return parts
+            parts = _block_bridge(self.kern, self.phi[ks], self.station_phi, out_levels)
+            size = sum(a.nbytes for a in parts)
+            if self.nbytes + size <= CACHE_BYTES:
+                self.blocks[k0] = parts
+                self.nbytes += size
         return parts
 
 
@@ -284,48 +303,82 @@ class ParticleBatch(Integrator):
                       ) -> np.ndarray:
         """(n_batch, n_levels, n_stations) m/s2, down +, at the levels first, first + every,
         ... (n_levels = (n_steps - 1 - first) // every + 1), batch first (a transposed view
-        of the block loop's array); members: batch members per pass (default all)."""
+        of the block loop's array); members: batch members per pass (default all).
+
+        The members are split into one contiguous piece per thread of the process's BLAS
+        pool (:func:`particle_threads`), advanced side by side (the block products run one
+        BLAS thread each and the compiled recursion releases the GIL). Every member's
+        arithmetic is its own, so the numbers do not depend on the split."""
         s = self.system
         levels = np.arange(int(first), s.passage.n_steps, int(every))
         if not self.fast_path():
             return self._by_steps(levels)
-        step = members or s.n_batch
+        threads = particle_threads()
         blocks = BlockKernels.of(s, levels)
+        acc = np.empty((levels.size, s.passage.station_phi.shape[0], s.n_batch))
+        pieces = member_pieces(s.n_batch, members or s.n_batch, threads)
         with blas_controller().limit(limits=1, user_api="blas"):
-            parts = [self._run(blocks, np.arange(i, min(i + step, s.n_batch)), levels)
-                     for i in range(0, s.n_batch, step)]
-        if any(p is None for p in parts):
+            if threads > 1 and len(pieces) > 1:
+                with ThreadPoolExecutor(threads) as pool:
+                    done = list(pool.map(lambda c: self._run(blocks, c, levels, acc), pieces))
+            else:
+                done = [self._run(blocks, c, levels, acc) for c in pieces]
+        if not all(done):
             return self._by_steps(levels)
-        # one part is returned as the block loop's array seen batch first (no copy)
-        return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=0)
+        return acc.transpose(2, 0, 1)  # members first (a view: no copy of the record)
 
     def _by_steps(self, levels: np.ndarray) -> np.ndarray:
         acc = StepLoop(self.system).simulate(record_vehicle=False).acc_m_s2
         return acc[:, levels]
 
-    def _run(self, blocks: BlockKernels, idx: np.ndarray, levels: np.ndarray):
-        """Accelerations (n_idx, n_levels, n_st) of members idx by the block loop, or None
-        when a vehicle's modal coordinates are ill-conditioned."""
+    def _run(self, blocks: BlockKernels, cols: slice, levels: np.ndarray, acc: np.ndarray
+             ) -> bool:
+        """Accelerations of the members ``cols`` by the block loop into acc[:, :, cols]
+        (n_levels, n_st, n_batch); False when a vehicle's modal coordinates are
+        ill-conditioned."""
+        idx = np.arange(cols.start, cols.stop)
         s = self.system.take(idx) if idx.size != self.system.n_batch else self.system
         p = s.passage
         modes = VehicleModes.of(s)
         if not np.all(modes.condition < _MAX_CONDITION):
-            return None
+            return False
         state = _initial(s, modes, blocks.kern)
-        acc = np.empty((levels.size, p.station_phi.shape[0], idx.size))
-        acc[levels == 0] = 0.0  # static equilibrium: q'' = 0
+        out = acc[:, :, cols]
+        out[levels == 0] = 0.0  # static equilibrium: q'' = 0
         k = np.ascontiguousarray(s.wheels.k_c.T)
         road = np.ascontiguousarray(np.moveaxis(p.road_r, 0, -1))  # (n_steps, nw, n_road)
         start = _run_up_levels(p.phi, state["xi"])
         if start:
             _vehicles_alone(state, modes, k, road[1 : start + 1])
-            acc[slice(*np.searchsorted(levels, [1, start + 1]))] = 0.0  # bridge at rest
+            out[slice(*np.searchsorted(levels, [1, start + 1]))] = 0.0  # bridge at rest
         for k0 in range(start, p.n_steps - 1, BLOCK):
             ks = np.arange(k0 + 1, min(k0 + 1 + BLOCK, p.n_steps))
             want = slice(*np.searchsorted(levels, [ks[0], ks[-1] + 1]))  # levels ascend
-            acc[want] = _advance(state, modes, blocks.at(k0, ks, levels[want] - k0),
+            out[want] = _advance(state, modes, blocks.at(k0, ks, levels[want] - k0),
                                  s.modal.S_deck[ks], k, road[ks], acc.shape[1])
-        return acc.transpose(2, 0, 1)  # members first (a view: no copy of the record)
+        return True
+
+
+def particle_threads() -> int:
+    """Threads for the member pieces of a batch: the process's BLAS thread count (all cores
+    by default; 1 in a joblib or Dask worker, which limit it to their share of the cores;
+    ``OMP_NUM_THREADS=1`` makes it serial)."""
+    counts = [lib["num_threads"] for lib in blas_controller().info()
+              if lib.get("user_api") == "blas"]
+    return max(1, min(counts)) if counts else 1
+
+
+def member_pieces(n_batch: int, members: int, threads: int) -> list[slice]:
+    """Contiguous pieces of the batch: passes of ``members`` members (the caller's memory
+    bound), each cut into ``threads`` near-equal pieces of at least :data:`MIN_PIECE`
+    members (fewer members than that per thread do not repay a thread)."""
+    pieces = []
+    for lo in range(0, n_batch, members):
+        hi = min(lo + members, n_batch)
+        n = max(1, min(threads, (hi - lo) // MIN_PIECE))
+        edges = lo + (np.arange(n + 1) * (hi - lo)) // n
+        pieces += [slice(int(a), int(b)) for a, b in itertools.pairwise(edges)]
+    return pieces
 
 
 def _initial(system: CoupledSystem, modes: VehicleModes, kern: BridgeKernels) -> dict:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 from matplotlib.figure import Figure
 
 from fe_update.report import kit
@@ -94,6 +95,36 @@ def test_figures_drawn_in_workers_equal_those_drawn_here():
         parallel = r.results()
     assert list(parallel) == ["f3", "f5", "f8"]
     assert parallel == kit.render_figures(jobs, workers=1)
+
+
+def test_renderer_gives_the_figures_asked_for_each_drawn_once(monkeypatch):
+    """Reference: counting. A renderer shared by two writers (the main job's) returns to each
+    only the figures it names, in its order; without a pool each figure is drawn once even
+    when two writers ask for it."""
+    drawn = []
+    real = kit._render_job
+    monkeypatch.setattr(kit, "_render_job", lambda job: drawn.append(job[1]) or real(job))
+    jobs = {f"f{n}": (_line_figure, (n,), 50, False) for n in (3, 5, 8)}
+    with kit.FigureRenderer(workers=1) as r:
+        r.submit(jobs)
+        assert list(r.results(["f8", "f3"])) == ["f8", "f3"]
+        assert list(r.results()) == ["f3", "f5", "f8"]
+    assert sorted(drawn) == [(3,), (5,), (8,)]
+
+
+def test_busy_cores_from_two_readings_of_proc_stat(monkeypatch):
+    """Reference: proc(5) arithmetic by hand. Between the readings 400 ticks passed on 4
+    CPUs, 250 of them idle or waiting for I/O: 4 x 150 / 400 = 1.5 cores busy, so 2 of the
+    4 are free (1.5 rounds to 2); a reading with no ticks in between counts none busy."""
+    before = "cpu  100 0 50 800 50 0 0 0 0 0\ncpu0 1 2 3\n"
+    after = "cpu  180 10 110 1000 100 0 0 0 0 0\ncpu0 4 5 6\n"
+    assert kit.busy_from_stat(before, after, 4) == pytest.approx(1.5)
+    assert kit.busy_from_stat(before, before, 4) == 0.0
+    monkeypatch.setattr(kit, "busy_cores", lambda interval_s=0.05: 1.5)
+    monkeypatch.setattr(kit.os, "cpu_count", lambda: 4)
+    assert kit.free_cores() == 2
+    monkeypatch.setattr(kit, "busy_cores", lambda interval_s=0.05: 9.0)
+    assert kit.free_cores() == 1
 
 
 def test_long_tables_fold_under_one_line():

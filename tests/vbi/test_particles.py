@@ -5,8 +5,16 @@ the per-step recursion of the coupled system, integrated without any of the spli
 import numpy as np
 import pytest
 
-from fe_update.vbi import beam_bridge, build_road, iso8608_profiles, model1, model2, model3
-from fe_update.vbi.particles import VehicleModes
+from fe_update.vbi import (
+    beam_bridge,
+    build_road,
+    iso8608_profiles,
+    model1,
+    model2,
+    model3,
+    particles,
+)
+from fe_update.vbi.particles import VehicleModes, member_pieces
 from fe_update.vbi.solver import VBIStepper
 from tests.vbi.trucks import CORNERS, model3_keys
 
@@ -81,6 +89,41 @@ def test_model3_four_wheels_and_model2_body_modes():
                 rear_unsprung_mass_kg=900.0, rear_suspension_N_m=2e6,
                 rear_suspension_damping_Ns_m=2e4, rear_tyre_N_m=6e6, track_width_m=1.8)
     _assert_matches_step_loop(_stepper(bridge, m2, _road(bridge, rng, 3), rng))
+
+
+def test_member_pieces_cover_the_batch_in_order():
+    """Reference: counting. Every member is in exactly one piece, in order; a pass of
+    ``members`` is cut into at most ``threads`` pieces of at least MIN_PIECE members."""
+    for n, members, threads in [(400, 400, 2), (400, 150, 4), (31, 31, 8), (1000, 1000, 3)]:
+        pieces = member_pieces(n, members, threads)
+        assert np.array_equal(np.concatenate([np.arange(p.start, p.stop) for p in pieces]),
+                              np.arange(n))
+        sizes = [p.stop - p.start for p in pieces]
+        assert len(pieces) <= -(-n // members) * threads
+        assert min(sizes) >= min(particles.MIN_PIECE, members, n)
+    assert [p.stop for p in member_pieces(400, 400, 2)] == [200, 400]
+
+
+@pytest.mark.parametrize("members", [None, 70])
+def test_threaded_pieces_give_the_numbers_of_one_piece(monkeypatch, members):
+    """Reference: the same batch advanced as one piece on one thread (equal to the last bit:
+    each member's arithmetic is its own), and the step loop. 100 Model-1 vehicles, one road
+    each, advanced in 3 pieces on 3 threads (2 passes of 70 with ``members``: 2 + 1 pieces),
+    on a fresh stepper, so the pieces also build the block kernels side by side."""
+    def stepper():
+        rng = np.random.default_rng(11)
+        bridge = beam_bridge(24.0, 1e10, 7e3, n_modes=9, damping_ratio=0.02, GJ_Nm2=5e9,
+                             polar_mass_kg_m=6e4, n_torsion_modes=2)
+        return _stepper(bridge, _model1(rng, 100), _road(bridge, rng, 100), rng)
+
+    monkeypatch.setattr(particles, "particle_threads", lambda: 1)
+    one = stepper().sensor_accelerations(2, None, 0)
+    monkeypatch.setattr(particles, "particle_threads", lambda: 3)
+    st = stepper()
+    threaded = st.sensor_accelerations(2, members, 0)
+    np.testing.assert_array_equal(threaded, one)
+    ref = st.simulate(record_vehicle=False, method="steps").acc_m_s2[:, ::2]
+    np.testing.assert_allclose(threaded, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
 
 
 def test_overdamped_vehicle_modes_use_real_blocks():
