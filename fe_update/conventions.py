@@ -24,6 +24,11 @@ STANDARD_GRAVITY_M_S2 = 9.80665
 #: record acceleration (z up) = RECORD_SIGN * VBI acceleration (down +)
 RECORD_SIGN = -1.0
 
+#: fraction of the sampling rate up to which a data logger's record is trusted: its
+#: anti-alias filter passes up to about 0.4 fs (the highest measured mode the updating uses,
+#: the top of ``fe-update oma``'s FE guide, the default cut-off of the identification's logger)
+ANTIALIAS_FRACTION = 0.4
+
 
 
 def kmh_to_m_s(speed_kmh):

@@ -17,6 +17,7 @@ import json
 
 import numpy as np
 
+from fe_update.conventions import ANTIALIAS_FRACTION
 from fe_update.errors import InputError
 from fe_update.finite import require_finite
 
@@ -25,8 +26,6 @@ FE_MODES_PER_MODE = 2
 MIN_FE_MODES = 10
 #: most FE modes computed to reach the top of the band
 MAX_FE_MODES = 160
-#: highest frequency of an FE guide mode, as a fraction of the sampling rate
-ANTIALIAS_FRACTION = 0.4
 
 
 def register(subparsers) -> None:

@@ -36,6 +36,8 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from scipy import signal
 from scipy.interpolate import CubicSpline
 
+from fe_update.conventions import ANTIALIAS_FRACTION
+
 #: record samples per block of the anti-alias product (see MeasurementChain.sample)
 GROUP = 32
 
@@ -46,7 +48,7 @@ class MeasurementOptions(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     oversampling: int = Field(default=8, ge=8, le=32)
-    antialias_fraction: float = Field(default=0.4, gt=0.05, lt=0.5)
+    antialias_fraction: float = Field(default=ANTIALIAS_FRACTION, gt=0.05, lt=0.5)
     antialias_order: int = Field(default=8, ge=2, le=12)
     highpass_hz: float | None = Field(default=None, gt=0.0)
     lowpass_hz: float | None = Field(default=None, gt=0.0)

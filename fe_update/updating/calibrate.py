@@ -538,8 +538,8 @@ def _measured_for(model: BridgeModel, workbook, use_oma: bool) -> tuple[Measured
     """The measured modes and the highest frequency trusted among them (OMA: 0.4 fs)."""
     import math
 
+    from fe_update.conventions import ANTIALIAS_FRACTION
     from fe_update.oma.guided import fe_guide
-    from fe_update.updating.modes import ANTIALIAS_FRACTION
 
     if workbook.modes is not None and not use_oma:
         return measured_modes(workbook), math.inf

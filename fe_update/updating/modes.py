@@ -5,7 +5,7 @@
 1. pairs with a vertical (bending / torsion) FE mode of the initial model by MAC at the sensors
    (one-to-one among FE modes within ``PAIRING_FREQ_WINDOW`` in frequency, threshold
    ``mac_threshold``);
-2. lies below the highest reliable measured frequency: ``ANTIALIAS_FRACTION x fs`` for modes
+2. lies below the highest reliable measured frequency: ``conventions.ANTIALIAS_FRACTION x fs`` for modes
    identified from a record (a logger's anti-alias filter leaves nothing trustworthy above),
    no limit for a ``modes`` sheet;
 3. has an FE partner whose frequency the model's mesh resolves: the discretisation error
@@ -28,8 +28,6 @@ from fe_update.model.access import refined_mesh
 from fe_update.oma.guided import FEGuide, fe_guide
 from fe_update.oma.pairing import PAIRING_FREQ_WINDOW, pair_modes
 
-#: fraction of the sampling rate below which modes from a record are trusted
-ANTIALIAS_FRACTION = 0.4
 #: mesh refinement factor of the convergence check (not the x2 of the test-data generator)
 REFINEMENT = 1.5
 #: FE vertical modes offered to the pairing beyond the measured count
