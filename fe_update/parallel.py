@@ -15,6 +15,11 @@ results in the units' order:
   ``distributed.scheduler.allowed-failures``), and a unit that raised is retried ``retries``
   times, so a study still completes with the same numbers.
 
+Inside one process, :func:`map_pieces` runs contiguous pieces of a batch (particles) on the
+threads of the process's BLAS pool (:func:`blas_threads`): every core by default, one in a
+joblib or Dask worker (both limit their workers' BLAS to their share of the cores), so the
+two levels never oversubscribe the machine. The region runs one BLAS thread per piece.
+
 Pointing it at a real cluster: start ``dask scheduler`` on one machine and ``dask worker
 tcp://HOST:8786`` on the others (or use dask-jobqueue's ``SLURMCluster`` and pass its
 ``scheduler_address``), with this package importable on every worker; see the README.
@@ -22,8 +27,12 @@ tcp://HOST:8786`` on the others (or use dask-jobqueue's ``SLURMCluster`` and pas
 
 from __future__ import annotations
 
+import itertools
 import os
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
 
 from fe_update.errors import InputError
 from fe_update.progress import NO_PROGRESS
@@ -84,3 +93,63 @@ def _dask_map(fn: Callable, shared, units: list, address: str, progress, retries
         for _ in as_completed(futures, loop=client.loop):
             progress.advance()
         return client.gather(futures)
+
+
+_BLAS: list = []
+#: fewest batch members per thread (:func:`batch_pieces`): fewer do not repay a thread
+MIN_PIECE = 32
+
+
+def blas_controller():
+    """The process's BLAS thread-pool controller (threadpoolctl), inspected once (a fresh
+    inspection of the loaded libraries costs milliseconds, more than a whole passage on the
+    particle pass's fast path)."""
+    if not _BLAS:
+        from threadpoolctl import ThreadpoolController
+
+        _BLAS.append(ThreadpoolController())
+    return _BLAS[0]
+
+
+def blas_threads() -> int:
+    """Threads for the pieces of a batch: the process's BLAS thread count now (all cores by
+    default; 1 in a joblib or Dask worker and inside :func:`map_pieces`;
+    ``OMP_NUM_THREADS=1`` makes it serial)."""
+    counts = [lib["num_threads"] for lib in blas_controller().info()
+              if lib.get("user_api") == "blas"]
+    return max(1, min(counts)) if counts else 1
+
+
+def batch_pieces(n_batch: int, per_pass: int, threads: int) -> list[slice]:
+    """Contiguous pieces of a batch of n_batch: passes of ``per_pass`` members (the caller's
+    memory bound), each cut into ``threads`` near-equal pieces of at least
+    :data:`MIN_PIECE` members."""
+    pieces = []
+    for lo in range(0, n_batch, per_pass):
+        hi = min(lo + per_pass, n_batch)
+        n = max(1, min(threads, (hi - lo) // MIN_PIECE))
+        edges = lo + (np.arange(n + 1) * (hi - lo)) // n
+        pieces += [slice(int(a), int(b)) for a, b in itertools.pairwise(edges)]
+    return pieces
+
+
+def map_pieces(fn: Callable, pieces: Sequence, threads: int) -> list:
+    """``[fn(p) for p in pieces]`` on ``threads`` threads (serially for 1 thread or 1
+    piece), with the BLAS pool limited to one thread for the whole region: fn's products
+    then run one per piece (numpy's BLAS calls and compiled loops release the GIL), and a
+    nested call sees one thread (:func:`blas_threads`) and stays serial. ``fn`` must not
+    depend on the other pieces; the results are those of the serial loop."""
+    with blas_controller().limit(limits=1, user_api="blas"):
+        if threads > 1 and len(pieces) > 1:
+            with ThreadPoolExecutor(min(threads, len(pieces))) as pool:
+                return list(pool.map(fn, pieces))
+        return [fn(p) for p in pieces]
+
+
+def map_batch(fn: Callable, n_batch: int, per_pass: int | None = None) -> np.ndarray:
+    """``fn(members)`` (members : a slice of the batch -> an array, batch axis first) for the
+    pieces of a batch of n_batch (:func:`batch_pieces`, one per thread of the BLAS pool),
+    side by side (:func:`map_pieces`), joined along the batch axis."""
+    threads = blas_threads()
+    pieces = batch_pieces(n_batch, per_pass or max(n_batch, 1), threads)
+    return np.concatenate(map_pieces(fn, pieces, threads))

@@ -25,6 +25,7 @@ from fe_update.conventions import RECORD_SIGN
 from fe_update.errors import InputError
 from fe_update.identify.measurement import MeasurementChain, MeasurementOptions
 from fe_update.model.access import refined_mesh
+from fe_update.parallel import map_batch
 from fe_update.vbi.bridge import ModalBridge
 from fe_update.vbi.solver import VBIStepper
 
@@ -120,9 +121,15 @@ class RecordForward:
     road: object = None
 
     def __call__(self, theta: np.ndarray) -> np.ndarray:
+        """Passes of ``chunk`` parameter sets, each in one piece per thread of the BLAS pool
+        (:func:`fe_update.parallel.map_batch`: the VBI, the logger's filter and the band of
+        each piece side by side; no piece depends on another, so the numbers do not depend
+        on the threads)."""
         theta = np.atleast_2d(theta)
-        return np.concatenate([self._batch(theta[i:i + self.chunk])
-                               for i in range(0, theta.shape[0], self.chunk)])
+        if self.road is not None and theta.shape[0] != self.road.n_batch:
+            raise ValueError(f"{theta.shape[0]} parameter sets for {self.road.n_batch} roads; "
+                             f"on_roads pairs them one to one")
+        return map_batch(lambda sl: self._batch(theta[sl], sl), theta.shape[0], self.chunk)
 
     def on_roads(self, road) -> RecordForward:
         """The forward model of the same passage with one road per parameter set: theta
@@ -130,13 +137,13 @@ class RecordForward:
         passage's grid)."""
         return replace(self, road=road, chunk=road.n_batch)
 
-    def _batch(self, theta: np.ndarray) -> np.ndarray:
-        if self.road is not None and theta.shape[0] != self.road.n_batch:
-            raise ValueError(f"{theta.shape[0]} parameter sets for {self.road.n_batch} roads; "
-                             f"on_roads pairs them one to one")
+    def _batch(self, theta: np.ndarray, members: slice) -> np.ndarray:
+        """The prediction of the parameter sets ``members`` of the call (theta, their rows)."""
         w = self.window
         lo = max(w.first - self.chain.half_width, 0)  # the chain reads no earlier level
-        fast = station_accelerations(self.stepper, self.space.vehicles(theta), lo, self.road)
+        road = None if self.road is None else self.road.take(
+            np.arange(members.start, members.stop))
+        fast = station_accelerations(self.stepper, self.space.vehicles(theta), lo, road)
         n_ext = w.ext.stop - w.ext.start
         # the sign is applied to the samples: the chain is linear, the simulation is long
         sampled = RECORD_SIGN * self.chain.sample(fast, w.first - lo, n_ext)

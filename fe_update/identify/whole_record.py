@@ -45,6 +45,7 @@ from scipy.special import multigammaln
 
 from fe_update.errors import ModelError
 from fe_update.identify.refine import autocorrelation_time
+from fe_update.parallel import map_batch
 
 
 class IdentificationFailure(ModelError):
@@ -100,7 +101,11 @@ class RecordTarget:
 
     def band_energy(self, r: np.ndarray) -> np.ndarray:
         """Parseval-scaled cross-energy matrices S_b = sum_k w_k Re(R_k R_k^H) (b, n_bands,
-        s, s) of residuals r (b, n, s); non-finite residuals give inf."""
+        s, s) of residuals r (b, n, s); non-finite residuals give inf. The members' pieces
+        side by side (:func:`fe_update.parallel.map_batch`)."""
+        return map_batch(lambda sl: self._band_energy(r[sl]), r.shape[0])
+
+    def _band_energy(self, r: np.ndarray) -> np.ndarray:
         spec = np.fft.rfft(r, axis=1) * np.sqrt(self.weight)[None, :, None]
         x = np.concatenate([spec.real, spec.imag], axis=1)  # (b, 2 nf, s) real DOF
         out = np.zeros((r.shape[0], self.n_bands, r.shape[2], r.shape[2]))
@@ -115,6 +120,9 @@ class RecordTarget:
 
     def band_log_lik(self, ss: np.ndarray) -> np.ndarray:
         """(b, n_bands) each band's log-likelihood (-inf where not positive definite)."""
+        return map_batch(lambda sl: self._band_log_lik(ss[sl]), ss.shape[0])
+
+    def _band_log_lik(self, ss: np.ndarray) -> np.ndarray:
         sign, logdet = np.linalg.slogdet(self.psi0 + ss)
         return np.where(sign > 0, self.const - 0.5 * (self.nu0 + self.m) * logdet, -np.inf)
 

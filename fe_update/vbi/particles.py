@@ -27,7 +27,8 @@ benchmarks/vbi_particle_batch.py).
   cost their overhead, not their arithmetic.
 
 - The members are advanced in contiguous pieces, one per thread of the process's BLAS pool
-  (:func:`particle_threads`: every core by default, one in a worker process), side by side:
+  (:func:`fe_update.parallel.blas_threads`: every core by default, one in a worker
+  process), side by side:
   each piece's block products run on one BLAS thread and the compiled recursion releases
   the GIL, so the threads share nothing but the block kernels (built once, under a lock).
   No member's arithmetic depends on the others, so the numbers do not depend on the split.
@@ -43,16 +44,15 @@ amplify round-off.
 
 from __future__ import annotations
 
-import itertools
 import threading
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numba
 import numpy as np
 
+from fe_update.parallel import batch_pieces, map_pieces
+from fe_update.parallel import blas_threads as particle_threads
 from fe_update.vbi.integrators import Integrator, Recording, StepLoop
-from fe_update.vbi.shared import blas_controller
 from fe_update.vbi.system import GAMMA, CoupledSystem
 
 BLOCK = 32  # Newmark steps per block of bridge kernels (24-48 cost the same)
@@ -60,8 +60,7 @@ _MAX_CONDITION = 1e8
 #: bytes of block kernels kept per passage and set of output levels (the rest is rebuilt per
 #: call)
 CACHE_BYTES = 256 * 2**20
-#: fewest members per thread of a batch (:func:`member_pieces`)
-MIN_PIECE = 32
+_CACHE_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -262,10 +261,11 @@ class BlockKernels:
         key = ("particle-blocks", BLOCK, levels.size, int(levels[0]) if levels.size else 0,
                int(levels[1] - levels[0]) if levels.size > 1 else 0)
         p, cache = system.passage, system.modal.cache
-        entry = cache.get(key)
-        if entry is None or entry.phi is not p.phi or entry.station_phi is not p.station_phi:
-            # another passage on this modal block (not done by with_vehicle / take): rebuild
-            entry = cache[key] = cls(BridgeKernels.of(system, BLOCK), p.phi, p.station_phi)
+        with _CACHE_LOCK:  # batches of one passage may start side by side (map_pieces)
+            entry = cache.get(key)
+            if entry is None or entry.phi is not p.phi or entry.station_phi is not p.station_phi:
+                # another passage on this modal block (not done by with_vehicle / take): rebuild
+                entry = cache[key] = cls(BridgeKernels.of(system, BLOCK), p.phi, p.station_phi)
         return entry
 
     def at(self, k0: int, ks: np.ndarray, out_levels: np.ndarray):
@@ -306,7 +306,7 @@ class ParticleBatch(Integrator):
         of the block loop's array); members: batch members per pass (default all).
 
         The members are split into one contiguous piece per thread of the process's BLAS
-        pool (:func:`particle_threads`), advanced side by side (the block products run one
+        pool (:func:`fe_update.parallel.blas_threads`), advanced side by side (the block products run one
         BLAS thread each and the compiled recursion releases the GIL). Every member's
         arithmetic is its own, so the numbers do not depend on the split."""
         s = self.system
@@ -316,13 +316,8 @@ class ParticleBatch(Integrator):
         threads = particle_threads()
         blocks = BlockKernels.of(s, levels)
         acc = np.empty((levels.size, s.passage.station_phi.shape[0], s.n_batch))
-        pieces = member_pieces(s.n_batch, members or s.n_batch, threads)
-        with blas_controller().limit(limits=1, user_api="blas"):
-            if threads > 1 and len(pieces) > 1:
-                with ThreadPoolExecutor(threads) as pool:
-                    done = list(pool.map(lambda c: self._run(blocks, c, levels, acc), pieces))
-            else:
-                done = [self._run(blocks, c, levels, acc) for c in pieces]
+        pieces = batch_pieces(s.n_batch, members or s.n_batch, threads)
+        done = map_pieces(lambda c: self._run(blocks, c, levels, acc), pieces, threads)
         if not all(done):
             return self._by_steps(levels)
         return acc.transpose(2, 0, 1)  # members first (a view: no copy of the record)
@@ -357,28 +352,6 @@ class ParticleBatch(Integrator):
             out[want] = _advance(state, modes, blocks.at(k0, ks, levels[want] - k0),
                                  s.modal.S_deck[ks], k, road[ks], acc.shape[1])
         return True
-
-
-def particle_threads() -> int:
-    """Threads for the member pieces of a batch: the process's BLAS thread count (all cores
-    by default; 1 in a joblib or Dask worker, which limit it to their share of the cores;
-    ``OMP_NUM_THREADS=1`` makes it serial)."""
-    counts = [lib["num_threads"] for lib in blas_controller().info()
-              if lib.get("user_api") == "blas"]
-    return max(1, min(counts)) if counts else 1
-
-
-def member_pieces(n_batch: int, members: int, threads: int) -> list[slice]:
-    """Contiguous pieces of the batch: passes of ``members`` members (the caller's memory
-    bound), each cut into ``threads`` near-equal pieces of at least :data:`MIN_PIECE`
-    members (fewer members than that per thread do not repay a thread)."""
-    pieces = []
-    for lo in range(0, n_batch, members):
-        hi = min(lo + members, n_batch)
-        n = max(1, min(threads, (hi - lo) // MIN_PIECE))
-        edges = lo + (np.arange(n + 1) * (hi - lo)) // n
-        pieces += [slice(int(a), int(b)) for a, b in itertools.pairwise(edges)]
-    return pieces
 
 
 def _initial(system: CoupledSystem, modes: VehicleModes, kern: BridgeKernels) -> dict:

@@ -13,21 +13,12 @@ per chunk only (memory n_batch chunk 3n).
 from __future__ import annotations
 
 import numpy as np
-from threadpoolctl import ThreadpoolController
 
+from fe_update.parallel import blas_controller
 from fe_update.vbi.integrators import Integrator, Recording, empty_record
 from fe_update.vbi.system import CoupledSystem
 
 CHUNK = 128  # steps per chunk of prebuilt per-step factors (memory ~ CHUNK 3n 2 n_wheels)
-_BLAS: list[ThreadpoolController] = []
-
-
-def blas_controller() -> ThreadpoolController:
-    """The process's BLAS thread-pool controller, inspected once (a fresh inspection of the
-    loaded libraries costs milliseconds, more than a whole passage on the fast path)."""
-    if not _BLAS:
-        _BLAS.append(ThreadpoolController())
-    return _BLAS[0]
 
 
 def shared_constants(system: CoupledSystem) -> dict:

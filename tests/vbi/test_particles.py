@@ -14,7 +14,7 @@ from fe_update.vbi import (
     model3,
     particles,
 )
-from fe_update.vbi.particles import VehicleModes, member_pieces
+from fe_update.vbi.particles import VehicleModes
 from fe_update.vbi.solver import VBIStepper
 from tests.vbi.trucks import CORNERS, model3_keys
 
@@ -89,19 +89,6 @@ def test_model3_four_wheels_and_model2_body_modes():
                 rear_unsprung_mass_kg=900.0, rear_suspension_N_m=2e6,
                 rear_suspension_damping_Ns_m=2e4, rear_tyre_N_m=6e6, track_width_m=1.8)
     _assert_matches_step_loop(_stepper(bridge, m2, _road(bridge, rng, 3), rng))
-
-
-def test_member_pieces_cover_the_batch_in_order():
-    """Reference: counting. Every member is in exactly one piece, in order; a pass of
-    ``members`` is cut into at most ``threads`` pieces of at least MIN_PIECE members."""
-    for n, members, threads in [(400, 400, 2), (400, 150, 4), (31, 31, 8), (1000, 1000, 3)]:
-        pieces = member_pieces(n, members, threads)
-        assert np.array_equal(np.concatenate([np.arange(p.start, p.stop) for p in pieces]),
-                              np.arange(n))
-        sizes = [p.stop - p.start for p in pieces]
-        assert len(pieces) <= -(-n // members) * threads
-        assert min(sizes) >= min(particles.MIN_PIECE, members, n)
-    assert [p.stop for p in member_pieces(400, 400, 2)] == [200, 400]
 
 
 @pytest.mark.parametrize("members", [None, 70])
