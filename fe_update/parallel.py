@@ -18,7 +18,9 @@ results in the units' order:
 Inside one process, :func:`map_pieces` runs contiguous pieces of a batch (particles) on the
 threads of the process's BLAS pool (:func:`blas_threads`): every core by default, one in a
 joblib or Dask worker (both limit their workers' BLAS to their share of the cores), so the
-two levels never oversubscribe the machine. The region runs one BLAS thread per piece.
+two levels do not oversubscribe the machine. The region runs one BLAS thread per piece. The
+pieces are cut by size alone (:func:`batch_pieces`), so the numbers are the same on any
+number of threads.
 
 Pointing it at a real cluster: start ``dask scheduler`` on one machine and ``dask worker
 tcp://HOST:8786`` on the others (or use dask-jobqueue's ``SLURMCluster`` and pass its
@@ -96,8 +98,10 @@ def _dask_map(fn: Callable, shared, units: list, address: str, progress, retries
 
 
 _BLAS: list = []
-#: fewest batch members per thread (:func:`batch_pieces`): fewer do not repay a thread
-MIN_PIECE = 32
+#: batch members per piece (:func:`batch_pieces`): fixed, so that what a piece decides for
+#: itself (e.g. the particle pass's fall-back to the step loop for an ill-conditioned
+#: vehicle) is the same on any number of threads
+PIECE = 100
 
 
 def blas_controller():
@@ -120,36 +124,45 @@ def blas_threads() -> int:
     return max(1, min(counts)) if counts else 1
 
 
-def batch_pieces(n_batch: int, per_pass: int, threads: int) -> list[slice]:
-    """Contiguous pieces of a batch of n_batch: passes of ``per_pass`` members (the caller's
-    memory bound), each cut into ``threads`` near-equal pieces of at least
-    :data:`MIN_PIECE` members."""
-    pieces = []
+def batch_pieces(n_batch: int, per_pass: int) -> list[list[slice]]:
+    """The passes of a batch of n_batch (``per_pass`` members each: the caller's memory
+    bound), each cut into near-equal contiguous pieces of about :data:`PIECE` members. The
+    cut depends on the sizes only, never on the threads."""
+    passes = []
     for lo in range(0, n_batch, per_pass):
         hi = min(lo + per_pass, n_batch)
-        n = max(1, min(threads, (hi - lo) // MIN_PIECE))
+        n = max(1, round((hi - lo) / PIECE))
         edges = lo + (np.arange(n + 1) * (hi - lo)) // n
-        pieces += [slice(int(a), int(b)) for a, b in itertools.pairwise(edges)]
-    return pieces
+        passes.append([slice(int(a), int(b)) for a, b in itertools.pairwise(edges)])
+    return passes
 
 
 def map_pieces(fn: Callable, pieces: Sequence, threads: int) -> list:
     """``[fn(p) for p in pieces]`` on ``threads`` threads (serially for 1 thread or 1
-    piece), with the BLAS pool limited to one thread for the whole region: fn's products
-    then run one per piece (numpy's BLAS calls and compiled loops release the GIL), and a
-    nested call sees one thread (:func:`blas_threads`) and stays serial. ``fn`` must not
-    depend on the other pieces; the results are those of the serial loop."""
+    piece), with the BLAS pool limited to one thread for the whole region (and in each
+    thread, for BLAS builds whose limit is per thread): fn's products then run one per
+    piece (numpy's BLAS calls and compiled loops release the GIL), and a nested call sees
+    one thread (:func:`blas_threads`) and stays serial. ``fn`` must not depend on the other
+    pieces; the results are those of the serial loop, in order, and a piece's exception is
+    raised here."""
+    def one_thread(p):
+        with blas_controller().limit(limits=1, user_api="blas"):
+            return fn(p)
+
     with blas_controller().limit(limits=1, user_api="blas"):
         if threads > 1 and len(pieces) > 1:
             with ThreadPoolExecutor(min(threads, len(pieces))) as pool:
-                return list(pool.map(fn, pieces))
+                return list(pool.map(one_thread, pieces))
         return [fn(p) for p in pieces]
 
 
 def map_batch(fn: Callable, n_batch: int, per_pass: int | None = None) -> np.ndarray:
     """``fn(members)`` (members : a slice of the batch -> an array, batch axis first) for the
-    pieces of a batch of n_batch (:func:`batch_pieces`, one per thread of the BLAS pool),
-    side by side (:func:`map_pieces`), joined along the batch axis."""
+    pieces of a batch of n_batch (:func:`batch_pieces`), the pieces of one pass side by side
+    on the threads of the BLAS pool (:func:`map_pieces`), one pass after the other (so no
+    more than ``per_pass`` members are in memory at once), joined along the batch axis."""
+    if n_batch == 0:
+        return fn(slice(0, 0))
     threads = blas_threads()
-    pieces = batch_pieces(n_batch, per_pass or max(n_batch, 1), threads)
-    return np.concatenate(map_pieces(fn, pieces, threads))
+    return np.concatenate([part for piece_list in batch_pieces(n_batch, per_pass or n_batch)
+                           for part in map_pieces(fn, piece_list, threads)])

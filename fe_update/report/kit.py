@@ -182,11 +182,12 @@ class FigureRenderer:
 
     ``submit(jobs)`` queues ``name -> (make, args, dpi, tight_bbox)`` jobs, ``make(*args)``
     returning a Figure (module-level functions; the arguments are pickled, so keep them to
-    result objects); ``results()`` waits and returns ``name -> PNG bytes`` in submission
-    order. Agg drawing is CPU-bound and single-threaded, so forked processes (no re-import)
-    shorten the wall time when cores are free (default: :func:`free_cores`); with one free
-    core, ``workers=1`` or no ``fork``, jobs are drawn at ``results()``, one after the
-    other. Use as a context manager.
+    result objects); ``results(names)`` waits and returns ``name -> PNG bytes`` for
+    ``names`` in their order (default: every job, in submission order). Agg drawing is
+    CPU-bound and single-threaded, so forked processes (no re-import) shorten the wall time
+    when cores are free (default: :func:`free_cores`); with one free core, ``workers=1`` or
+    no ``fork``, jobs are drawn at ``results()``, one after the other (each once, however
+    often it is asked for). Use as a context manager.
     """
 
     def __init__(self, workers: int | None = None):

@@ -26,12 +26,13 @@ benchmarks/vbi_particle_batch.py).
   it is sequential in time and holds a few values per member, so as numpy calls it would
   cost their overhead, not their arithmetic.
 
-- The members are advanced in contiguous pieces, one per thread of the process's BLAS pool
+- The members are advanced in contiguous pieces of about 100 (:func:`fe_update.parallel.
+  batch_pieces`), side by side on the threads of the process's BLAS pool
   (:func:`fe_update.parallel.blas_threads`: every core by default, one in a worker
-  process), side by side:
-  each piece's block products run on one BLAS thread and the compiled recursion releases
-  the GIL, so the threads share nothing but the block kernels (built once, under a lock).
-  No member's arithmetic depends on the others, so the numbers do not depend on the split.
+  process): each piece's block products run on one BLAS thread and the compiled recursion
+  releases the GIL, so the threads share nothing but the block kernels (a cached block is
+  built once, under a lock). The cut depends on the batch size alone, and no member's
+  arithmetic depends on the others, so the numbers do not depend on the threads.
 
 Arrays of the block loop have the batch axis LAST (contiguous rows of n_batch values, the
 fast layout of the block products); the result is returned batch first. Cost per
@@ -253,6 +254,7 @@ class BlockKernels:
     station_phi: np.ndarray
     blocks: dict = field(default_factory=dict)
     nbytes: int = 0
+    full: bool = False
     lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     @classmethod
@@ -270,11 +272,14 @@ class BlockKernels:
 
     def at(self, k0: int, ks: np.ndarray, out_levels: np.ndarray):
         """The kernels of the block of levels ks (after level k0). The member pieces of one
-        batch ask for the same block at about the same time: one builds it, the others
-        wait for it (the lock), so a block is built once."""
+        batch ask for the same block at about the same time: while the cache has room, one
+        builds it and the others wait for it (the lock), so a cached block is built once;
+        once it is full, each piece builds the blocks it needs without waiting."""
         parts = self.blocks.get(k0)
         if parts is not None:
             return parts
+        if self.full:
+            return _block_bridge(self.kern, self.phi[ks], self.station_phi, out_levels)
         with self.lock:
             parts = self.blocks.get(k0)
             if parts is not None:
@@ -284,7 +289,18 @@ class BlockKernels:
             if self.nbytes + size <= CACHE_BYTES:
                 self.blocks[k0] = parts
                 self.nbytes += size
+            else:
+                self.full = True
         return parts
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        del state["lock"]  # a lock cannot be pickled or copied; each copy gets its own
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self.lock = threading.Lock()
 
 
 class ParticleBatch(Integrator):
@@ -305,10 +321,11 @@ class ParticleBatch(Integrator):
         ... (n_levels = (n_steps - 1 - first) // every + 1), batch first (a transposed view
         of the block loop's array); members: batch members per pass (default all).
 
-        The members are split into one contiguous piece per thread of the process's BLAS
-        pool (:func:`fe_update.parallel.blas_threads`), advanced side by side (the block products run one
-        BLAS thread each and the compiled recursion releases the GIL). Every member's
-        arithmetic is its own, so the numbers do not depend on the split."""
+        The members are cut into pieces of about 100 (:func:`fe_update.parallel.
+        batch_pieces`), advanced side by side on the threads of the BLAS pool (the block
+        products run one BLAS thread each and the compiled recursion releases the GIL);
+        a batch with an ill-conditioned vehicle falls back to the step loop as a whole. The
+        numbers do not depend on the threads."""
         s = self.system
         levels = np.arange(int(first), s.passage.n_steps, int(every))
         if not self.fast_path():
@@ -316,8 +333,9 @@ class ParticleBatch(Integrator):
         threads = particle_threads()
         blocks = BlockKernels.of(s, levels)
         acc = np.empty((levels.size, s.passage.station_phi.shape[0], s.n_batch))
-        pieces = batch_pieces(s.n_batch, members or s.n_batch, threads)
-        done = map_pieces(lambda c: self._run(blocks, c, levels, acc), pieces, threads)
+        done = [ok for pieces in batch_pieces(s.n_batch, members or s.n_batch)
+                for ok in map_pieces(lambda c: self._run(blocks, c, levels, acc), pieces,
+                                     threads)]
         if not all(done):
             return self._by_steps(levels)
         return acc.transpose(2, 0, 1)  # members first (a view: no copy of the record)

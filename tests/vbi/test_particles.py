@@ -91,21 +91,24 @@ def test_model3_four_wheels_and_model2_body_modes():
     _assert_matches_step_loop(_stepper(bridge, m2, _road(bridge, rng, 3), rng))
 
 
-@pytest.mark.parametrize("members", [None, 70])
-def test_threaded_pieces_give_the_numbers_of_one_piece(monkeypatch, members):
-    """Reference: the same batch advanced as one piece on one thread (equal to the last bit:
-    each member's arithmetic is its own), and the step loop. 100 Model-1 vehicles, one road
-    each, advanced in 3 pieces on 3 threads (2 passes of 70 with ``members``: 2 + 1 pieces),
-    on a fresh stepper, so the pieces also build the block kernels side by side."""
+@pytest.mark.parametrize(("members", "cache_bytes"), [(None, particles.CACHE_BYTES),
+                                                     (210, particles.CACHE_BYTES), (None, 0)])
+def test_threaded_pieces_give_the_numbers_of_one_thread(monkeypatch, members, cache_bytes):
+    """Reference: the same batch on one thread (equal to the last bit: each member's
+    arithmetic is its own), and the step loop. 250 Model-1 vehicles, one road each, in 2
+    pieces on 3 threads (passes of 210 and 40 with ``members``: 2 + 1 pieces), on a fresh
+    stepper, so the pieces also build the block kernels side by side; with no room in the
+    kernel cache, each piece builds its own."""
     def stepper():
         rng = np.random.default_rng(11)
         bridge = beam_bridge(24.0, 1e10, 7e3, n_modes=9, damping_ratio=0.02, GJ_Nm2=5e9,
                              polar_mass_kg_m=6e4, n_torsion_modes=2)
-        return _stepper(bridge, _model1(rng, 100), _road(bridge, rng, 100), rng)
+        return _stepper(bridge, _model1(rng, 250), _road(bridge, rng, 250), rng)
 
     monkeypatch.setattr(particles, "particle_threads", lambda: 1)
     one = stepper().sensor_accelerations(2, None, 0)
     monkeypatch.setattr(particles, "particle_threads", lambda: 3)
+    monkeypatch.setattr(particles, "CACHE_BYTES", cache_bytes)
     st = stepper()
     threaded = st.sensor_accelerations(2, members, 0)
     np.testing.assert_array_equal(threaded, one)
