@@ -15,8 +15,9 @@ file's changes on ``models/example_bridge.toml``, the model file's own mesh), Mo
 
 Prints wall and CPU time of each, the number of simulated passages and the errors against
 the truth file. Both run as ``fe-update identify`` does: the particle batches advance on
-every thread of the BLAS pool (``fe_update.vbi.particles.particle_threads``, printed;
-``OMP_NUM_THREADS=1`` for one core). Target (issue 11): the default <= 15 s (today's method: 28 s before issue 11).
+every thread of the BLAS pool (``fe_update.parallel.blas_threads``, printed;
+``OMP_NUM_THREADS=1`` for one core). Target (issue 11): the default <= 15 s (today's
+method: 28 s before issue 11).
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from fe_update.cli.identify import identification_bridge
 from fe_update.examples.field_test import true_model
 from fe_update.identify.workbook_runs import identify_options, identify_workbook_run
 from fe_update.model import load_model
-from fe_update.vbi.particles import particle_threads
+from fe_update.parallel import blas_threads
 from fe_update.workbook import read_workbook
 
 TARGET_S = 15.0
@@ -76,7 +77,7 @@ def main(argv=None) -> int:
     wb = read_workbook(book)
     truck = truth["runs"]["truck"]
     print(f"{book.name}, run {args.run}, true bridge on the model file's mesh, Model-1, "
-          f"{particle_threads()} particle thread(s)")
+          f"{blas_threads()} particle thread(s)")
     wall = timed("default (tempered SMC, Student-t, logger)", wb, model, args.run, "smc", None,
                  truck)
     ref = timed(f"today's method (bootstrap PF, {REFERENCE_PARTICLES} particles)", wb, model,

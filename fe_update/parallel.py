@@ -156,13 +156,19 @@ def map_pieces(fn: Callable, pieces: Sequence, threads: int) -> list:
         return [fn(p) for p in pieces]
 
 
+def map_passes(fn: Callable, n_batch: int, per_pass: int | None = None) -> list:
+    """``[fn(piece) ...]`` for the pieces of a batch of n_batch (:func:`batch_pieces`), the
+    pieces of one pass side by side on the threads of the BLAS pool (:func:`map_pieces`),
+    one pass after the other (so no more than ``per_pass`` members are in memory at once),
+    in the pieces' order."""
+    threads = blas_threads()
+    return [out for pieces in batch_pieces(n_batch, per_pass or max(n_batch, 1))
+            for out in map_pieces(fn, pieces, threads)]
+
+
 def map_batch(fn: Callable, n_batch: int, per_pass: int | None = None) -> np.ndarray:
-    """``fn(members)`` (members : a slice of the batch -> an array, batch axis first) for the
-    pieces of a batch of n_batch (:func:`batch_pieces`), the pieces of one pass side by side
-    on the threads of the BLAS pool (:func:`map_pieces`), one pass after the other (so no
-    more than ``per_pass`` members are in memory at once), joined along the batch axis."""
+    """``fn(members)`` (members : a slice of the batch -> an array, batch axis first) over
+    the pieces of the batch (:func:`map_passes`), joined along the batch axis."""
     if n_batch == 0:
         return fn(slice(0, 0))
-    threads = blas_threads()
-    return np.concatenate([part for piece_list in batch_pieces(n_batch, per_pass or n_batch)
-                           for part in map_pieces(fn, piece_list, threads)])
+    return np.concatenate(map_passes(fn, n_batch, per_pass))

@@ -51,8 +51,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from fe_update.parallel import batch_pieces, map_pieces
-from fe_update.parallel import blas_threads as particle_threads
+from fe_update.parallel import map_passes
 from fe_update.vbi.integrators import Integrator, Recording, StepLoop
 from fe_update.vbi.system import GAMMA, CoupledSystem
 
@@ -330,12 +329,9 @@ class ParticleBatch(Integrator):
         levels = np.arange(int(first), s.passage.n_steps, int(every))
         if not self.fast_path():
             return self._by_steps(levels)
-        threads = particle_threads()
         blocks = BlockKernels.of(s, levels)
         acc = np.empty((levels.size, s.passage.station_phi.shape[0], s.n_batch))
-        done = [ok for pieces in batch_pieces(s.n_batch, members or s.n_batch)
-                for ok in map_pieces(lambda c: self._run(blocks, c, levels, acc), pieces,
-                                     threads)]
+        done = map_passes(lambda c: self._run(blocks, c, levels, acc), s.n_batch, members)
         if not all(done):
             return self._by_steps(levels)
         return acc.transpose(2, 0, 1)  # members first (a view: no copy of the record)

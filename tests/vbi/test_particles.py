@@ -5,6 +5,7 @@ the per-step recursion of the coupled system, integrated without any of the spli
 import numpy as np
 import pytest
 
+from fe_update import parallel
 from fe_update.vbi import (
     beam_bridge,
     build_road,
@@ -105,9 +106,9 @@ def test_threaded_pieces_give_the_numbers_of_one_thread(monkeypatch, members, ca
                              polar_mass_kg_m=6e4, n_torsion_modes=2)
         return _stepper(bridge, _model1(rng, 250), _road(bridge, rng, 250), rng)
 
-    monkeypatch.setattr(particles, "particle_threads", lambda: 1)
+    monkeypatch.setattr(parallel, "blas_threads", lambda: 1)
     one = stepper().sensor_accelerations(2, None, 0)
-    monkeypatch.setattr(particles, "particle_threads", lambda: 3)
+    monkeypatch.setattr(parallel, "blas_threads", lambda: 3)
     monkeypatch.setattr(particles, "CACHE_BYTES", cache_bytes)
     st = stepper()
     threaded = st.sensor_accelerations(2, members, 0)
