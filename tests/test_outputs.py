@@ -338,6 +338,40 @@ def test_only_the_command_that_wrote_a_folder_replaces_it(tmp_path):
     end_run()
 
 
+def test_identify_studies_tool_names_its_writer_and_refuses_before_work(tmp_path, capsys,
+                                                                       monkeypatch):
+    """Reference: the marker rule (outputs module docstring). ``tools/identify_studies.py``
+    aimed at a calibration report refuses it in one line before any study runs (none is
+    called), and a folder it wrote names it, so that ``fe-update oma --plots`` cannot replace
+    it."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("identify_studies",
+                                                  ROOT / "tools" / "identify_studies.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    ran = []
+    monkeypatch.setattr(tool, "run_study", lambda name, base: ran.append(name))
+    out = tmp_path / "example_bridge"
+    _written_by(out, "update_model.py")
+    assert tool.main(["--out", str(out), "--study", "noise"]) == 2
+    assert "holds the output of 'update_model.py --out'" in _one_error_line(capsys)
+    assert ran == [] and (out / "report.html").read_text() == "update_model.py"
+
+    import pandas as pd
+
+    monkeypatch.setattr(tool, "run_study", lambda name, base: pd.DataFrame({"x": [1.0]}))
+    monkeypatch.setattr("fe_update.report.identify_studies.write_studies",
+                        lambda tables, folder: (folder / "studies.html").write_text("s"))
+    studies = tmp_path / "studies"
+    assert tool.main(["--out", str(studies), "--study", "noise"]) == 0
+    assert "writer: tools/identify_studies.py --out" in (studies / MARKER).read_text()
+    code = main(["oma", str(ROOT / "field_data" / "example_bridge.xlsx"), "--plots",
+                 str(studies)])
+    assert code == 2 and "tools/identify_studies.py --out" in _one_error_line(capsys)
+    assert (studies / "studies.html").read_text() == "s"
+
+
 def test_oma_plots_refuses_a_calibration_report_folder(tmp_path, capsys):
     """Reference: the CLI contract (exit 2, one line, nothing changed) on the case a new user
     met: ``fe-update oma --plots`` aimed at the folder ``update_model.py`` wrote."""

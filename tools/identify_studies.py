@@ -34,17 +34,21 @@ def main(argv=None) -> int:
 
 
 def run(args) -> int:
-    from fe_update.outputs import check_output_folder, staged_folder
+    from fe_update.outputs import RunOutputs, name_writer
     from fe_update.report.identify_studies import write_studies
 
-    check_output_folder(args.out)
+    # its folder's marker names this tool, so no other command replaces it (and it replaces
+    # no other command's folder); reserved (checked and locked) before minutes of studies
+    name_writer("tools/identify_studies.py")
+    outputs = RunOutputs()
+    outputs.folder(args.out)
     base = StudyCase(n_particles=args.particles, seed=args.seed)
     tables = {}
     for name in args.study:
         tables[name] = run_study(name, base)
         print(f"\n== study {name}\n" + tables[name].round(3).to_string(index=False))
-    with staged_folder(args.out) as tmp:
-        write_studies(tables, tmp)
+    with outputs.staged() as tmp:
+        write_studies(tables, tmp["--out"])
     return 0
 
 
