@@ -26,10 +26,13 @@ from fe_update.examples.independent_runs import (
     TRUE_MODEL3,
     GeneratorSpec,
     RunSpec,
+    case_stream,
+    exact_profile,
     make_independent_runs,
+    road_and_survey,
     true_damping_ratios,
 )
-from fe_update.workbook import FieldWorkbook, MeasuredModes, TestInfo
+from fe_update.workbook import FieldWorkbook, MeasuredModes, Profile, TestInfo
 
 #: the true bridge: the shipped example's stated changes on models/example_bridge.toml
 BRIDGE_CHANGES = {"deck.E_Pa": 0.88, "girder.E_Pa": 1.08, "bearings.vertical_N_m": 0.6}
@@ -127,3 +130,16 @@ def with_new_modes_sheet(model, wb: FieldWorkbook, truth: dict) -> FieldWorkbook
     records, which take minutes to make, kept: the sheet draws from its own stream)."""
     true = true_model(model, truth["bridge_changes"])
     return replace(wb, modes=modes_sheet(true, wb.sensors, truth, truth["seed"]))
+
+
+def case_roads(model, truth: dict) -> tuple[Profile, Profile]:
+    """(the surveyed profile, the true road's error-free profile) of the case whose truth
+    file is ``truth``, on the nominal bridge ``model``: its chain's stream drawn again
+    (:func:`~fe_update.examples.independent_runs.road_and_survey`), so the first must be the
+    workbook's ``profile`` sheet; the second is what the identifier would get if it knew the
+    road (the acceptance study's oracle)."""
+    gen = GeneratorSpec(**{k: tuple(v) if isinstance(v, list) else v
+                           for k, v in truth["spec"].items()})
+    true = true_model(model, truth["bridge_changes"])
+    road, surveyed, _ = road_and_survey(true, gen, case_stream(truth["seed"]))
+    return surveyed, exact_profile(road, gen, length_m=float(sum(true.geometry.spans_m)))

@@ -173,13 +173,19 @@ def true_road(length_m: float, spans_m, gen: GeneratorSpec, rng) -> TrueRoad:
     return TrueRoad(x, base + half, base - half)
 
 
+def survey_chainages(road: TrueRoad, gen: GeneratorSpec, margin_m: float = 30.0,
+                     length_m: float | None = None) -> np.ndarray:
+    """Chainages (n,) m of the survey: every survey_step_m from -margin to L + margin."""
+    end = (length_m if length_m is not None else road.x[-1] - margin_m) + margin_m
+    return np.round(np.arange(-margin_m, end + 1e-9, gen.survey_step_m), 6)
+
+
 def survey(road: TrueRoad, gen: GeneratorSpec, rng, margin_m: float = 30.0,
            length_m: float | None = None) -> tuple[Profile, dict]:
     """The ``profile`` sheet: both tracks every survey_step_m from -margin to L + margin,
     each point with an independent N(0, survey_error_mm) error, rounded to the resolution;
     the centreline is the mean of the two surveyed tracks. Returns (Profile, error facts)."""
-    end = (length_m if length_m is not None else road.x[-1] - margin_m) + margin_m
-    ch = np.round(np.arange(-margin_m, end + 1e-9, gen.survey_step_m), 6)
+    ch = survey_chainages(road, gen, margin_m, length_m)
     res = gen.survey_resolution_mm
 
     def measured(track):
@@ -194,6 +200,31 @@ def survey(road: TrueRoad, gen: GeneratorSpec, rng, margin_m: float = 30.0,
     facts = {"survey_error_mm_std": gen.survey_error_mm, "measured_error_mm_rms":
              float(np.sqrt(np.mean(err**2))), "step_m": gen.survey_step_m, "resolution_mm": res}
     return Profile(chainage_m=ch, elevation_mm=centre, left_mm=left, right_mm=right), facts
+
+
+def exact_profile(road: TrueRoad, gen: GeneratorSpec, margin_m: float = 30.0,
+                  length_m: float | None = None) -> Profile:
+    """The ``profile`` sheet of a survey without error: the true tracks (mm, unrounded) at
+    the survey's chainages, the centreline their mean (the oracle of the acceptance study:
+    what the identifier would do if it knew the road)."""
+    ch = survey_chainages(road, gen, margin_m, length_m)
+    left, right = (road.track(i, ch) * 1e3 for i in (0, 1))
+    return Profile(chainage_m=ch, elevation_mm=0.5 * (left + right), left_mm=left,
+                   right_mm=right)
+
+
+def road_and_survey(true_model, gen: GeneratorSpec, stream) -> tuple[TrueRoad, Profile, dict]:
+    """The first draws of a case's stream (:func:`make_independent_runs`): the true road over
+    the bridge of ``true_model`` and its survey, (TrueRoad, Profile, survey facts)."""
+    length = float(sum(true_model.geometry.spans_m))
+    road = true_road(length, true_model.geometry.spans_m, gen, stream)
+    profile, facts = survey(road, gen, stream, length_m=length)
+    return road, profile, facts
+
+
+def case_stream(seed: int) -> np.random.Generator:
+    """The stream every draw of a case's chain comes from (:func:`make_independent_runs`)."""
+    return np.random.default_rng([seed, 2])
 
 
 def weighed_axle_loads_kN(truck: Truck, gen: GeneratorSpec, rng) -> tuple[float, float]:
@@ -431,14 +462,12 @@ def make_independent_runs(true_model, sensors, spec, rng=None, runs=None,
                           truck=TRUE_MODEL1, gen: GeneratorSpec = GeneratorSpec(),
                           seed: int | None = None):
     """Runs, vehicles, profile and truth for :func:`fe_update.examples.make_field_test`
-    (its ``run_maker``). The chain draws from its own stream
-    ``numpy.random.default_rng([seed, 2])`` (seed: ``spec.seed`` unless given), so the
-    records do not depend on what else the field test draws; ``rng`` is not used."""
+    (its ``run_maker``). The chain draws from its own stream (:func:`case_stream`; seed:
+    ``spec.seed`` unless given), so the records do not depend on what else the field test
+    draws; ``rng`` is not used."""
     runs = EXAMPLE_RUNS if runs is None else runs
-    stream = np.random.default_rng([spec.seed if seed is None else seed, 2])
-    length = float(sum(true_model.geometry.spans_m))
-    road = true_road(length, true_model.geometry.spans_m, gen, stream)
-    profile, survey_facts = survey(road, gen, stream, length_m=length)
+    stream = case_stream(spec.seed if seed is None else seed)
+    road, profile, survey_facts = road_and_survey(true_model, gen, stream)
     xy = np.array([[s.x_m, s.y_m] for s in sensors])
     records, truths, facts, tr = simulate_runs(true_model, xy, spec.fs_hz, runs, truck, road,
                                                gen, stream)

@@ -20,13 +20,14 @@ from __future__ import annotations
 
 import json
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 from joblib import Parallel, delayed
 
-from fe_update.examples.acceptance_runs import NON_RAYLEIGH_FOLDER
+from fe_update.examples.acceptance_runs import NON_RAYLEIGH_FOLDER, case_roads
 from fe_update.examples.field_test import true_model
 from fe_update.identify.options import IdentifyOptions
 from fe_update.identify.workbook_runs import identify_workbook_run
@@ -51,35 +52,45 @@ LIMITS = {**dict.fromkeys(SPRUNG, 0.03), **dict.fromkeys(STIFF, 0.10),
           **dict.fromkeys(DAMP, 0.20), **dict.fromkeys(CORNERS, 0.10)}
 
 
-def identify_case(case: str, data: Path = DATA) -> list[dict]:
-    """Identify every run of one acceptance workbook; one row per run and parameter."""
+def identify_case(case: str, data: Path = DATA, true_road: bool = False) -> list[dict]:
+    """Identify every run of one acceptance workbook; one row per run and parameter. With
+    ``true_road`` the identifier gets the true road as its profile (the oracle:
+    :func:`~fe_update.examples.acceptance_runs.case_roads`), used as it is (no Wiener
+    estimate, no survey error to carry)."""
     truth = json.loads((data / f"{case}.truth.json").read_text())
-    model = true_model(load_model(ROOT / "models" / "example_bridge.toml"),
-                       truth["bridge_changes"])
+    nominal = load_model(ROOT / "models" / "example_bridge.toml")
+    model = true_model(nominal, truth["bridge_changes"])
     wb = read_workbook(data / f"{case}.xlsx")
     vm = truth["vehicle_model"]
+    road = {}
+    if true_road:
+        wb = replace(wb, profile=case_roads(nominal, truth)[1])
+        road = {"survey_filter": "none", "survey_error": "ignore"}
     rows = []
     asserted = CORNERS if vm == 3 else SPRUNG + STIFF + DAMP
     for i, run in enumerate(wb.runs):
-        options = IdentifyOptions(vehicle_model=vm)
+        options = IdentifyOptions(vehicle_model=vm, **road)
         res = identify_workbook_run(wb, model, run.run_id, options, seed=i)
+        given = res.extra.get("std_given_road")
         for j, name in enumerate(res.names):
             if name in truth["truck"]:  # every reported parameter the generator knows
                 t = truth["truck"][name]
                 rows.append({"case": case, "run": run.run_id, "parameter": name, "truth": t,
                              "asserted": name in asserted,
                              "mean": float(res.mean[j]), "std": float(res.std[j]),
+                             "std_given_road": None if given is None else float(given[j]),
                              "lo": float(res.ci95[0, j]), "hi": float(res.ci95[1, j]),
                              "eta": res.extra.get("learning_rate"),
                              "fits": bool(res.diagnostics.fits)})
     return rows
 
 
-def identify_all(results: Path, cases=MODEL1 + MODEL3, data: Path = DATA) -> list[dict]:
+def identify_all(results: Path, cases=MODEL1 + MODEL3, data: Path = DATA,
+                 true_road: bool = False) -> list[dict]:
     """Every case identified once (two processes: the cases are independent)."""
     if not cases:
         pytest.fail(f"no acceptance records in {data} (run tools/make_identify_records.py)")
-    per_case = Parallel(n_jobs=2)(delayed(identify_case)(c, data) for c in cases)
+    per_case = Parallel(n_jobs=2)(delayed(identify_case)(c, data, true_road) for c in cases)
     rows = [r for case in per_case for r in case]
     results.write_text(json.dumps(rows, indent=1))  # the figures, kept for the README
     for r in rows:
@@ -212,6 +223,64 @@ def test_model3_suspension_stiffnesses_within_10pct(identified):
     file's bridge damping 12 of 16, max 20.3 %: the left / right splits.)"""
     corners = _corner_errors(identified)
     assert np.all(corners <= 0.10), np.sort(corners)[-3:]
+
+
+def test_the_oracle_road_is_the_generators():
+    """Reference: the truth files (the generator's stated survey error). Drawing each
+    case's chain stream again gives the workbook's ``profile`` sheet to the last digit, so
+    the error-free profile drawn with it is the road the records were made on; it differs
+    from the survey by the truth file's measured error (0.28-0.31 mm RMS over the tracks)."""
+    nominal = load_model(ROOT / "models" / "example_bridge.toml")
+    for case in MODEL1 + MODEL3:
+        truth = json.loads((DATA / f"{case}.truth.json").read_text())
+        surveyed, exact = case_roads(nominal, truth)
+        sheet = read_workbook(DATA / f"{case}.xlsx").profile
+        for track in ("left_mm", "right_mm", "elevation_mm"):
+            np.testing.assert_allclose(getattr(surveyed, track), getattr(sheet, track),
+                                       rtol=0, atol=1e-9)
+        err = np.concatenate([sheet.left_mm - exact.left_mm, sheet.right_mm - exact.right_mm])
+        np.testing.assert_allclose(np.sqrt(np.mean(err**2)),
+                                   truth["survey"]["measured_error_mm_rms"], rtol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def identified_on_true_roads():
+    """Every Rayleigh-deck case identified again, given the true road (the oracle)."""
+    return identify_all(RESULTS.with_name("fe_update_identify_acceptance_true_road.json"),
+                        true_road=True)
+
+
+#: the parameters of each group whose carried survey error is checked
+GROUPS = {"sprung masses": SPRUNG, "suspensions": STIFF, "dampers": DAMP,
+          "tyres": ("front_tyre_N_m", "rear_tyre_N_m"),
+          "unsprung masses": ("front_unsprung_mass_kg", "rear_unsprung_mass_kg")}
+
+
+@pytest.mark.slow
+def test_carried_survey_error_matches_what_the_true_road_moves(identified,
+                                                               identified_on_true_roads):
+    """Reference: the true road (the generator's own, :func:`test_the_oracle_road_is_the_
+    generators`). The survey's error moves each run's posterior mean; road_uncertainty
+    widens the posterior by its first-order estimate of that move (std_road = sqrt(std^2 -
+    std_given_road^2)). Over the 20 Model-1 runs, the RMS of the actual move (mean from the
+    survey - mean from the true road, relative to the truth) is 0.6-1.6 x the RMS of the
+    carried std_road, for each group of parameters. Measured: sprung masses 0.8 % against
+    0.7 % (1.14 x), suspensions 4.6 % / 5.9 % (0.78 x), dampers 7.1 % / 6.5 % (1.09 x), tyres
+    6.0 % / 6.2 % (0.97 x), unsprung masses 5.1 % / 5.1 % (1.00 x). The actual move also
+    holds the sampler's own scatter between two paths (2.7 % RMS on the suspensions for two
+    seeds), so the carried std is, if anything, a little wide."""
+    oracle = {(r["case"], r["run"], r["parameter"]): r for r in identified_on_true_roads}
+    for group, names in GROUPS.items():
+        rows = [r for r in identified if r["case"] in MODEL1 and r["parameter"] in names]
+        assert len(rows) == 2 * 20, (group, len(rows))
+        moved = np.array([(r["mean"] - oracle[(r["case"], r["run"], r["parameter"])]["mean"])
+                          / r["truth"] for r in rows])
+        carried = np.array([np.sqrt(max(r["std"] ** 2 - r["std_given_road"] ** 2, 0.0))
+                            / r["truth"] for r in rows])
+        ratio = np.sqrt(np.mean(moved**2)) / np.sqrt(np.mean(carried**2))
+        print(f"{group}: moved {100 * np.sqrt(np.mean(moved**2)):.1f} % RMS, carried "
+              f"{100 * np.sqrt(np.mean(carried**2)):.1f} % RMS, ratio {ratio:.2f}")
+        assert 0.6 <= ratio <= 1.6, (group, ratio)
 
 
 # Decks of flat damping (2.5 % for every mode up to 80 Hz; the model file says 2 %): the
