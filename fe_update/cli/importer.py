@@ -33,26 +33,45 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from fe_update.cli.progress import TerminalProgress
+    from fe_update.outputs import RunOutputs
     from fe_update.workbook import write_workbook
     from fe_update.workbook.importer import import_workbook
 
     out = Path(args.out)
     if out.suffix.lower() != ".xlsx":
         raise InputError(f"{out}: expected a file name ending in .xlsx")
-    if out.exists() and not args.force:
+    if out.exists() and not out.is_dir() and not args.force:
         raise InputError(f"{out}: already exists; pass --force to overwrite it")
-    if not out.parent.is_dir():
-        raise InputError(f"{out}: folder {str(out.parent)!r} does not exist")
+    outputs = RunOutputs([*args.data, args.channels])
+    outputs.file(out, "OUT.xlsx")  # checked and locked before any work; parents are made
     refs = tuple(s.strip() for s in args.references.split(",") if s.strip())
     progress = TerminalProgress(quiet=args.quiet)
     wb = import_workbook(args.data, args.channels, references=refs, resample_hz=args.resample,
                          bridge=args.bridge, date=args.date, progress=progress)
-    progress.stage(f"writing {out.name}")
-    write_workbook(out, wb)
+    with outputs.staged() as tmp:
+        progress.stage(f"writing {out.name}")
+        write_workbook(tmp["OUT.xlsx"], wb)
+        progress.stage(f"checking {out.name} as check-workbook does")
+        _check_written(tmp["OUT.xlsx"], out)
     progress.close()
     what = "ambient record" if wb.ambient is not None else f"{len(wb.setups)} setups"
     n = wb.ambient.n_samples if wb.ambient is not None else sum(
         s.record.n_samples for s in wb.setups)
     print(f"wrote {out}: {len(wb.sensors)} sensors, {what}, {n} samples at "
           f"{wb.test_info.sampling_rate_hz:g} Hz (accelerations in m/s2)")
+    print("truck runs are not imported: add each run's record sheet and its row of sheet "
+          "'runs' (and sheets 'vehicles' and 'profile') as the README's field-workbook "
+          "section says")
     return 0
+
+
+def _check_written(staged: Path, out: Path) -> None:
+    """Read the staged workbook back with the reader's checks: an import that the reader
+    would refuse is refused here, and nothing is written."""
+    from fe_update.workbook import read_workbook
+
+    try:
+        read_workbook(staged)
+    except InputError as exc:
+        raise InputError(f"{out}: the imported workbook would not be valid: "
+                         f"{str(exc).replace(str(staged), out.name)}") from None

@@ -2,13 +2,14 @@
 
 A channel table (CSV) maps the logger's channels to sensors. Columns (case-insensitive):
 ``channel`` (the channel's name in the data file), ``sensor_id``, ``x_m``, ``y_m``, ``unit``
-(``g`` or ``m/s2``; converted to m/s2), optionally ``direction`` (``Z``) and ``file`` (the
+(``g``, ``m/s2`` or ``mm/s2``; converted to m/s2, and refused where the file states another
+unit: TDMS ``unit_string``, UFF58 ordinate label), optionally ``direction`` (``Z``) and ``file`` (the
 data file the row belongs to, by name; empty: every file). One data file gives the
 ``ambient`` sheet; several give a multi-setup test (one ``setups`` row per file, in the
 order given) whose reference sensors are named with ``references``.
 
 Channel names: CSV, the column header (the time column is ``time_s``, or the first column
-whose name starts with "time"); UFF58, the function's ``id1`` record (its description), or
+whose name starts with "time", its unit after it: ``time_ms``, ``Time [s]``); UFF58, the function's ``id1`` record (its description), or
 ``<node>:<direction>`` of the response node (e.g. ``101:3``); TDMS, ``group/channel`` or the
 bare channel name when it is unique. Sampling: CSV from the time column (even, increasing),
 UFF58 from ``abscissa_inc``, TDMS from the channel property ``wf_increment``. Channels of one
@@ -24,7 +25,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -35,7 +36,8 @@ from fe_update.errors import InputError
 from fe_update.progress import NO_PROGRESS
 from fe_update.workbook import schema as S
 
-UNITS = {"g": STANDARD_GRAVITY_M_S2, "m/s2": 1.0, "m/s^2": 1.0, "m/s²": 1.0}
+UNITS = {"g": STANDARD_GRAVITY_M_S2, "m/s2": 1.0, "m/s^2": 1.0, "m/s²": 1.0,
+         "mm/s2": 1e-3, "mm/s^2": 1e-3, "mm/s²": 1e-3}
 MAP_COLUMNS = ("channel", "sensor_id", "x_m", "y_m", "unit")
 #: relative tolerance on sampling intervals that count as equal
 RATE_TOLERANCE = 1e-6
@@ -61,6 +63,9 @@ class RawChannel:
     dt: float
     t0: float
     where: str                    # "column 'A3'", "dataset 4", "channel 'g/a'"
+    bad_cell: str = ""            # CSV: "row 5: 'x'", the first cell that is not a number
+    also: str = ""                # another dataset of the file with the same name (UFF)
+    unit: str = ""                # the unit the file states (TDMS unit_string, UFF label)
 
 
 def _map_error(path, row, column, what) -> InputError:
@@ -108,7 +113,7 @@ def read_channel_table(path: str | os.PathLike) -> tuple[ChannelRow, ...]:
         unit = get["unit"].lower()
         if unit not in UNITS:
             raise _map_error(path, r, "unit", f"{get['unit']!r} is not supported; expected "
-                             "g or m/s2")
+                             "g, m/s2 or mm/s2")
         if get.get("direction", "Z").upper() not in ("", *S.SENSOR_DIRECTIONS):
             raise _map_error(path, r, "direction", f"{get['direction']!r} is not supported; "
                              "expected Z")
@@ -117,6 +122,12 @@ def read_channel_table(path: str | os.PathLike) -> tuple[ChannelRow, ...]:
             raise _map_error(path, r, "sensor_id", f"{get['sensor_id']!r} appears twice "
                              f"(already in row {seen[key]})")
         seen[key] = r
+        channel = ("channel", get["channel"], get.get("file", "").lower())
+        if channel in seen:
+            raise _map_error(path, r, "channel", f"{get['channel']!r} is mapped to a second "
+                             f"sensor (already in row {seen[channel]}); one channel is one "
+                             "sensor")
+        seen[channel] = r
         out.append(ChannelRow(r, get["channel"], get["sensor_id"],
                               _number(path, r, "x_m", get["x_m"]),
                               _number(path, r, "y_m", get["y_m"]), UNITS[unit],
@@ -129,30 +140,61 @@ def read_channel_table(path: str | os.PathLike) -> tuple[ChannelRow, ...]:
 # ------------------------------------------------------------------------ file formats
 
 
+#: time units of a CSV time column, by the unit in its name (``time_s``, ``Time [ms]``)
+TIME_UNITS = {"s": 1.0, "sec": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6}
+
+
+def _time_scale(path, name: str) -> float:
+    """Seconds per unit of the time column ``name``: the unit after 'time' (``time_s``,
+    ``Time [ms]``, ``time (s)``), seconds when none is written; any other is refused."""
+    unit = name.lower()[4:].strip(" _-[]()")
+    if not unit:
+        return 1.0
+    if unit not in TIME_UNITS:
+        raise InputError(f"{path}: time column {name!r}: unit {unit!r} is not supported; "
+                         f"expected {', '.join(TIME_UNITS)} (e.g. 'time_s')")
+    return TIME_UNITS[unit]
+
+
 def _read_csv(path: Path) -> dict[str, RawChannel]:
     import pandas as pd
 
     try:
         frame = pd.read_csv(path, dtype=str, keep_default_na=False)
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: is not a text (CSV) file; expected comma-separated "
+                         "columns with a header row") from None
+    except pd.errors.ParserError as exc:
+        raise InputError(f"{path}: cannot be read as CSV ({exc}); the first line must be the "
+                         "header of column names (remove a logger's preamble above it)") \
+            from None
     except Exception as exc:  # noqa: BLE001 - pandas raises many types; report one line
         raise InputError(f"{path}: cannot be read as CSV ({type(exc).__name__}: {exc})") \
             from None
     names = [str(c).strip() for c in frame.columns]
+    if len(names) == 1 and (";" in names[0] or "\t" in names[0]):
+        sep = "';'" if ";" in names[0] else "tabs"
+        raise InputError(f"{path}: the columns are separated by {sep}; expected commas and a "
+                         "decimal point (export the file with ',' between columns and '.' "
+                         "in numbers)")
     time_col = next((c for c in names if c.lower() == S.TIME_COLUMN), None) or next(
         (c for c in names if c.lower().startswith("time")), None)
     if time_col is None:
         raise InputError(f"{path}: no time column; expected a column 'time_s' (s)")
-    block = {}
+    block, bad_cells = {}, {}
     for j, name in enumerate(names):
         values = pd.to_numeric(frame.iloc[:, j], errors="coerce").to_numpy(float)
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
-            raise InputError(f"{path}: row {int(bad[0]) + 2}, column {name!r}: "
-                             f"{frame.iloc[int(bad[0]), j]!r} is not a number")
+            bad_cells[name] = f"row {int(bad[0]) + 2}: {frame.iloc[int(bad[0]), j]!r}"
         block[name] = values
-    t = block.pop(time_col)
+    if time_col in bad_cells:
+        raise InputError(f"{path}: {bad_cells[time_col].replace(':', f', column {time_col!r}:', 1)}"
+                         " is not a number")
+    t = block.pop(time_col) * _time_scale(path, time_col)
     dt = _even_step(path, t, f"column {time_col!r}")
-    return {name: RawChannel(name, v, dt, float(t[0]), f"column {name!r}")
+    return {name: RawChannel(name, v, dt, float(t[0]), f"column {name!r}",
+                             bad_cell=bad_cells.get(name, ""))
             for name, v in block.items()}
 
 
@@ -186,15 +228,41 @@ def _read_uff(path: Path) -> dict[str, RawChannel]:
         if ds.get("abscissa_spacing", 1) != 1:
             raise InputError(f"{path}: dataset {k}: uneven abscissa (abscissa_spacing 0); "
                              "expected evenly sampled time data")
-        ch = RawChannel(str(ds.get("id1", "")).strip(), np.asarray(ds["data"], float).real,
-                        float(ds["abscissa_inc"]), float(ds.get("abscissa_min", 0.0)),
-                        f"dataset {k}")
+        where = f"dataset {k}"
+        ch = RawChannel(str(ds.get("id1", "")).strip(), _numbers(path, where, ds["data"]).real,
+                        _step(path, where, ds.get("abscissa_inc")),
+                        float(ds.get("abscissa_min", 0.0)), where,
+                        unit=str(ds.get("ordinate_axis_units_lab", "")).strip())
         for name in {ch.name, f"{int(ds.get('rsp_node', 0))}:{int(ds.get('rsp_dir', 0))}"}:
-            if name:
+            if name and name in out and not out[name].also:
+                out[name] = replace(out[name], also=where)  # refused if it is mapped
+            elif name:
                 out.setdefault(name, ch)
     if not out:
-        raise InputError(f"{path}: no dataset 58 (function at nodal DOF) in the file")
+        raise InputError(f"{path}: no dataset 58 (function at nodal DOF): not a universal "
+                         "file of measured time data")
     return out
+
+
+def _numbers(path, where: str, values) -> np.ndarray:
+    """The samples of one channel as floats, or one line saying they are not numbers."""
+    try:
+        return np.asarray(values, float) if np.size(values) else np.zeros(0)
+    except (TypeError, ValueError):
+        raise InputError(f"{path}: {where} holds values that are not numbers; expected "
+                         "sampled accelerations") from None
+
+
+def _step(path, where: str, dt) -> float:
+    """A channel's sampling interval (s), refused unless finite and positive."""
+    try:
+        value = float(dt)
+    except (TypeError, ValueError):
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(f"{path}: {where}: the sampling interval is {dt!r} s; expected a "
+                         "positive number of seconds")
+    return value
 
 
 def _read_tdms(path: Path) -> dict[str, RawChannel]:
@@ -213,11 +281,14 @@ def _read_tdms(path: Path) -> dict[str, RawChannel]:
             if dt is None:
                 raise InputError(f"{path}: channel {full!r} has no 'wf_increment' property; "
                                  "expected waveform (evenly sampled) data")
-            ch = RawChannel(full, np.asarray(channel[:], float), float(dt),
-                            float(channel.properties.get("wf_start_offset", 0.0)),
-                            f"channel {full!r}")
+            where = f"channel {full!r}"
+            ch = RawChannel(full, _numbers(path, where, channel[:]), _step(path, where, dt),
+                            float(channel.properties.get("wf_start_offset", 0.0)), where,
+                            unit=str(channel.properties.get("unit_string", "")).strip())
             out[full] = ch
             bare.setdefault(channel.name, []).append(ch)
+    if not out:
+        raise InputError(f"{path}: holds no channels; expected the logger's waveform channels")
     out.update({name: chans[0] for name, chans in bare.items() if len(chans) == 1})
     return out
 
@@ -260,7 +331,16 @@ def _file_record(path, table_path, rows, channels, sheet: str,
             known = ", ".join(sorted(channels)[:20])
             raise _map_error(table_path, r.row, "channel", f"{r.channel!r} is not a channel "
                              f"of {path} (channels: {known})")
-        picked.append((r, channels[r.channel]))
+        ch = _checked(path, channels[r.channel])
+        stated = UNITS.get(ch.unit.lower().replace(" ", ""))
+        if stated is not None and stated != r.scale:
+            raise _map_error(table_path, r.row, "unit", f"{path} states {ch.unit!r} for "
+                             f"{ch.where}, another unit than this row's; expected the file's")
+        if np.ptp(ch.data) == 0:
+            raise _map_error(table_path, r.row, "channel", f"{path}: {ch.where} (sensor "
+                             f"{r.sensor_id!r}) is constant ({ch.data[0]:g} in every sample): "
+                             "a dead channel; leave it out of the channel table")
+        picked.append((r, ch))
     rates = {round(1.0 / ch.dt, 9) for _, ch in picked}
     if resample_hz is None and len(rates) > 1:
         slow = min(picked, key=lambda p: 1 / p[1].dt)[1]
@@ -286,6 +366,26 @@ def _file_record(path, table_path, rows, channels, sheet: str,
                     sensor_ids=tuple(r.sensor_id for r, _ in picked), sampling_rate_hz=fs)
 
 
+def _checked(path, ch: RawChannel) -> RawChannel:
+    """A mapped channel, refused when its name is not unique in the file, it is empty or
+    it holds a sample that is not a finite number (a logger's NaN for a lost sample)."""
+    if ch.also:
+        raise InputError(f"{path}: {ch.where} and {ch.also} are both named {ch.name!r}; "
+                         "name the channel by '<node>:<direction>' in the channel table")
+    if ch.data.size == 0:
+        raise InputError(f"{path}: {ch.where} holds no samples")
+    if ch.bad_cell:
+        row, text = ch.bad_cell.split(": ", 1)
+        raise InputError(f"{path}: {row}, column {ch.name!r}: {text} is not a number")
+    bad = np.flatnonzero(~np.isfinite(ch.data))
+    if bad.size:
+        raise InputError(f"{path}: {ch.where}, sample {int(bad[0]) + 1} (t = "
+                         f"{ch.t0 + bad[0] * ch.dt:.6g} s): {ch.data[bad[0]]} is not a finite "
+                         f"number ({bad.size} such samples); fill or cut the gap in the "
+                         "logger software")
+    return ch
+
+
 def _sensors(table_path, rows) -> tuple[S.Sensor, ...]:
     """One sensor per id; a sensor in several files (a reference) keeps one position."""
     out: dict[str, ChannelRow] = {}
@@ -308,6 +408,13 @@ def import_workbook(data_paths, channel_table, *, references=(), resample_hz=Non
     """
     progress = progress or NO_PROGRESS
     data_paths = [Path(p) for p in data_paths]
+    stems = [p.stem[:31] for p in data_paths]  # a setup's id (and sheet) per file
+    twice = next((k for k in range(len(stems)) if stems[k] in stems[:k]), None)
+    if twice is not None:
+        other = data_paths[stems.index(stems[twice])]
+        what = "given twice" if other.resolve() == data_paths[twice].resolve() else \
+            f"has the same name as {other}, and a setup is named after its file"
+        raise InputError(f"{data_paths[twice]}: {what}; expected each data file once")
     rows = read_channel_table(channel_table)
     if resample_hz is not None and not (resample_hz > 0 and math.isfinite(resample_hz)):
         raise InputError(f"--resample: {resample_hz!r} is invalid; expected a rate in Hz > 0")
@@ -336,5 +443,30 @@ def import_workbook(data_paths, channel_table, *, references=(), resample_hz=Non
     if not refs:
         raise InputError("several data files make a multi-setup test: name its reference "
                          "sensors with --references ID,ID,...")
+    _check_setups(refs, sensors, data_paths, records)
     setups = tuple(S.Setup(p.stem[:31], rec, refs) for p, rec in zip(data_paths, records))
     return S.FieldWorkbook(path="", test_info=info, sensors=sensors, setups=setups)
+
+
+def _check_setups(refs, sensors, data_paths, records) -> None:
+    """A multi-setup test's rules (field-workbook contract): the references are sensors of
+    the channel table and in every file; any other sensor is in one file only."""
+    ids = {sn.sensor_id for sn in sensors}
+    unknown = [r for r in refs if r not in ids]
+    if unknown:
+        raise InputError(f"--references: {unknown[0]!r} is not a sensor_id of the channel "
+                         f"table (sensors: {', '.join(sorted(ids))})")
+    first: dict[str, Path] = {}
+    for path, rec in zip(data_paths, records):
+        missing = [r for r in refs if r not in rec.sensor_ids]
+        if missing:
+            raise InputError(f"{path}: reference sensor {missing[0]!r} is not recorded in "
+                             "this file; every setup records every reference")
+        for sid in rec.sensor_ids:
+            if sid in refs:
+                continue
+            if sid in first:
+                raise InputError(f"{path}: sensor {sid!r} is also recorded in {first[sid]} "
+                                 "but is not a reference; a roving sensor is in one file "
+                                 "only (or name it in --references)")
+            first[sid] = path

@@ -171,3 +171,128 @@ def test_cli_writes_the_workbook_and_reports_bad_input_in_one_line(tmp_path):
     assert res.returncode == 2
     assert len(res.stderr.strip().splitlines()) == 1 and "bad.csv" in res.stderr
     assert not out2.exists()
+
+
+def _one_file(tmp_path, writer, name, signals=SIGNALS, **kw):
+    return import_workbook([writer(tmp_path / name, signals, **kw)], _map(tmp_path))
+
+
+@pytest.mark.parametrize("writer, name, where", [
+    (write_csv, "rec.csv", "row 52, column 'A2': 'nan' is not a number"),
+    (write_tdms, "rec.tdms", "channel 'accel/A2', sample 51 (t = 0.5 s): nan is not a finite"),
+])
+def test_a_lost_sample_is_one_line_in_every_format(tmp_path, writer, name, where):
+    """A logger's NaN for a lost sample (sample 51 of A2) is refused in one line naming the
+    file, the channel and the sample, in CSV and TDMS alike (TDMS raised a ValueError
+    traceback; UFF58 channels take the same check, but pyuff writes a NaN as 0)."""
+    a2 = SIGNALS["A2"].copy()
+    a2[50] = np.nan
+    with pytest.raises(InputError, match=where.replace("(", r"\(").replace(")", r"\)")):
+        _one_file(tmp_path, writer, name, dict(SIGNALS, A2=a2))
+
+
+@pytest.mark.parametrize("dt", [0.0, -0.01])
+def test_a_sampling_interval_that_is_not_positive_is_refused(tmp_path, dt):
+    """TDMS ``wf_increment`` 0 raised ZeroDivisionError; -0.01 wrote a workbook at -100 Hz
+    that check-workbook then refused."""
+    with pytest.raises(InputError, match=f"channel 'accel/A1': the sampling interval is "
+                                         f"{dt!r} s; expected a positive number"):
+        _one_file(tmp_path, write_tdms, "rec.tdms", dts={n: dt for n in SIGNALS})
+
+
+def test_a_dead_channel_a_doubly_mapped_channel_and_text_samples_are_refused(tmp_path):
+    """Each of them one line: a constant channel (a broken sensor) names its table row and
+    sensor; one channel mapped to two sensors names both rows; a TDMS channel of strings
+    says it holds no numbers (it raised ValueError)."""
+    with pytest.raises(InputError, match=r"map.csv: row 3, column 'channel': .*column 'A2' "
+                                         r"\(sensor 'S2'\) is constant .*dead channel"):
+        _one_file(tmp_path, write_csv, "rec.csv", dict(SIGNALS, A2=np.zeros(N)))
+    data = write_csv(tmp_path / "rec.csv")
+    table = _table(tmp_path / "twice.csv", [("A1", "S1", 1.0, 0.0, "g"),
+                                            ("A1", "S2", 2.0, 0.0, "g")])
+    with pytest.raises(InputError, match="row 3, column 'channel': 'A1' is mapped to a "
+                                         r"second sensor \(already in row 2\)"):
+        import_workbook([data], table)
+    with TdmsWriter(str(tmp_path / "text.tdms")) as w:
+        w.write_segment([ChannelObject("accel", n, np.array(["a"] * N) if n == "A2" else d,
+                                       properties={"wf_increment": 1 / FS})
+                         for n, d in SIGNALS.items()])
+    with pytest.raises(InputError, match="channel 'accel/A2' holds values that are not "
+                                         "numbers"):
+        import_workbook([tmp_path / "text.tdms"], _map(tmp_path))
+
+
+def test_time_in_ms_unmapped_columns_and_mm_units(tmp_path):
+    """Reference: the signals written, converted by hand. A ``time_ms`` column is read as
+    milliseconds (it gave 0.1 Hz), a column the table does not name may hold text (a
+    logger's status column refused the file), and ``mm/s2`` is 1e-3 m/s2."""
+    path = tmp_path / "rec.csv"
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["time_ms", "A1", "A2", "A3", "STATUS"])
+        for i in range(N):
+            w.writerow([repr(1e3 * float(T[i])), *(repr(float(SIGNALS[n][i]))
+                                                    for n in ("A1", "A2", "A3")), "OK"])
+    wb = import_workbook([path], _map(tmp_path, units=("g", "mm/s2", "g")))
+    assert wb.test_info.sampling_rate_hz == FS
+    np.testing.assert_allclose(wb.ambient.data[:, 1], SIGNALS["A2"] * 1e-3, rtol=1e-12)
+    np.testing.assert_allclose(wb.ambient.data[:, 0], SIGNALS["A1"] * G, rtol=1e-12)
+    path.write_text(path.read_text().replace("time_ms", "time_min", 1))
+    with pytest.raises(InputError, match="time column 'time_min': unit 'min' is not "
+                                         "supported"):
+        import_workbook([path], _map(tmp_path))
+
+
+def test_a_unit_the_file_states_overrides_nothing(tmp_path):
+    """A TDMS channel whose ``unit_string`` is m/s^2 but whose table row says g (it was
+    scaled by 9.81 without a word) is refused, naming the row; the same unit is accepted."""
+    with TdmsWriter(str(tmp_path / "u.tdms")) as w:
+        w.write_segment([ChannelObject("accel", n, d, properties={
+            "wf_increment": 1 / FS, "unit_string": "m/s^2"}) for n, d in SIGNALS.items()])
+    with pytest.raises(InputError, match=r"map.csv: row 2, column 'unit': .*u.tdms states "
+                                         "'m/s\\^2' for channel 'accel/A1'"):
+        import_workbook([tmp_path / "u.tdms"], _map(tmp_path))
+    wb = import_workbook([tmp_path / "u.tdms"], _map(tmp_path, units=("m/s2",) * 3))
+    np.testing.assert_allclose(wb.ambient.data[:, 0], SIGNALS["A1"], rtol=1e-12)
+
+
+def test_multi_setup_rules_are_checked_before_writing(tmp_path):
+    """The field-workbook contract's setup rules (``fe_update.workbook.setups``), which
+    check-workbook applied to workbooks import had already written: a reference that is not
+    a sensor, a roving sensor in two files, and a file given twice are refused."""
+    write_csv(tmp_path / "s1.csv", {"A1": SIGNALS["A1"], "A2": SIGNALS["A2"]})
+    write_csv(tmp_path / "s2.csv", {"A1": SIGNALS["A1"], "A2": SIGNALS["A3"]})
+    files = [tmp_path / "s1.csv", tmp_path / "s2.csv"]
+    table = _table(tmp_path / "map.csv", [("A1", "REF", 6.0, 0.0, "m/s2"),
+                                          ("A2", "S1", 2.0, 1.0, "g")])
+    with pytest.raises(InputError, match="--references: 'XX' is not a sensor_id"):
+        import_workbook(files, table, references=("XX",))
+    with pytest.raises(InputError, match="s2.csv: sensor 'S1' is also recorded in .*s1.csv "
+                                         "but is not a reference"):
+        import_workbook(files, table, references=("REF",))
+    with pytest.raises(InputError, match="s1.csv: given twice"):
+        import_workbook([files[0], files[0]], table, references=("REF",))
+
+
+def test_cli_makes_missing_folders_and_refuses_a_folder_as_out(tmp_path):
+    """The outputs contract (README): missing parent folders are made; a folder named like
+    the workbook is one line, exit 2 (it was an IsADirectoryError traceback), and is left
+    as it was."""
+    data = write_csv(tmp_path / "rec.csv")
+    table = _map(tmp_path)
+
+    def run(out, *extra):
+        return subprocess.run([sys.executable, "-m", "fe_update", "import", str(out), str(data),
+                               "--channels", str(table), "--quiet", *extra],
+                              capture_output=True, text=True, check=False, timeout=120)
+
+    res = run(tmp_path / "new" / "sub" / "wb.xlsx")
+    assert res.returncode == 0, res.stderr
+    assert read_workbook(tmp_path / "new" / "sub" / "wb.xlsx").ambient.n_samples == N
+    assert "truck runs are not imported" in res.stdout
+    folder = tmp_path / "x.xlsx"
+    folder.mkdir()
+    res = run(folder, "--force")
+    err = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(err) == 1 and "is a folder" in err[0], res.stderr
+    assert "Traceback" not in res.stderr and list(folder.iterdir()) == []
