@@ -104,7 +104,12 @@ def identification_bridge(model, modes: int | None, method: str):
 def run(args: argparse.Namespace) -> int:
     from fe_update.budget import require
     from fe_update.cli import about
-    from fe_update.cli.checks import check_runs_on_deck, check_sensors_on_deck, identify_estimate
+    from fe_update.cli.checks import (
+        check_run_signals,
+        check_runs_on_deck,
+        check_sensors_on_deck,
+        identify_estimate,
+    )
     from fe_update.identify.workbook_runs import check_band, identify_workbook_run, select_run
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs
@@ -124,6 +129,7 @@ def run(args: argparse.Namespace) -> int:
     model = load_model(args.model)
     check_sensors_on_deck(wb.path, wb.sensors, model, args.model)
     check_runs_on_deck(wb, model, args.model, [run])
+    check_run_signals(wb, [run])
     check_band(options, wb, [run])
     require(identify_estimate(wb, run, options, model.geometry.total_length_m, args.modes))
     progress = TerminalProgress(quiet=args.quiet)  # after the inputs are known to be good

@@ -124,3 +124,31 @@ def test_an_ssi_that_cannot_fit_is_refused_with_its_estimate(tmp_path, capsys):
     assert main(["oma", str(wb), "--max-memory-gb", "0.001"]) == 2
     line = one_error_line(capsys)
     assert "SSI-cov of" in line and "needs about" in line and "--max-memory-gb" in line
+
+
+def test_update_model_refuses_a_dead_run_channel_before_the_updating(tmp_path, capsys):
+    """A constant channel in a truck run's record: ``update_model.py`` stops before any FE
+    run, in one line naming the workbook, the sheet, the run and the sensor (the run was
+    otherwise reported after the updating as "no particle has a finite likelihood")."""
+    import time
+    from dataclasses import replace
+
+    from fe_update.cli.main_job import main as main_job
+    from fe_update.workbook import read_workbook, write_workbook
+
+    wb = read_workbook(ROOT / "field_data" / "example_bridge.xlsx")
+    run = wb.runs[1]
+    data = run.record.data.copy()
+    data[:, 3] = 0.0
+    runs = tuple(replace(r, record=replace(r.record, data=data)) if r is run else r
+                 for r in wb.runs)
+    path = tmp_path / "dead.xlsx"
+    write_workbook(path, replace(wb, path=str(path), runs=runs))
+    t0 = time.process_time()
+    assert main_job([str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {path}: sheet '{run.record.sheet}' "
+                                               f"(run '{run.run_id}'): sensor "
+                                               f"'{run.record.sensor_ids[3]}' is constant")
+    assert time.process_time() - t0 < 20
+    assert not (tmp_path / "out").exists()

@@ -116,3 +116,48 @@ def test_identify_cli_bad_particles_one_line(case, capsys):
                  "--out", str(folder / "bad2")])
     err = capsys.readouterr().err
     assert code == 2 and err.startswith("error: --particles = 3") and err.count("\n") == 1
+
+
+def _variant(folder, name, **run_changes):
+    """The case's workbook with its run (and record data) changed, written as ``name``."""
+    from dataclasses import replace
+
+    from fe_update.workbook import read_workbook
+
+    wb = read_workbook(folder / "field.xlsx")
+    data = run_changes.pop("data", None)
+    run = wb.runs[0]
+    if data is not None:
+        run = replace(run, record=replace(run.record, data=data))
+    wb = replace(wb, path=str(folder / name), runs=(replace(run, **run_changes),))
+    write_workbook(folder / name, wb)
+    return folder / name, run
+
+
+def test_identify_cli_dead_run_channel_one_line_naming_sheet_and_sensor(case, capsys):
+    """A constant channel in a run's record (a dead sensor): exit 2 before any FE work, one
+    line naming the workbook, the sheet, the run and the sensor (it was "tempered SMC: no
+    particle has a finite likelihood", naming nothing)."""
+    folder, _ = case
+    from fe_update.workbook import read_workbook
+
+    data = read_workbook(folder / "field.xlsx").runs[0].record.data.copy()
+    data[:, 1] = 0.0
+    path, _ = _variant(folder, "dead.xlsx", data=data)
+    code = main(["identify", str(path), "--model", MODEL, "--out", str(folder / "dead")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert f"{path}: sheet 'run_R1' (run 'R1'): sensor 'A2' is constant" in err
+    assert not (folder / "dead").exists()
+
+
+def test_identify_cli_short_record_names_workbook_and_run(case, capsys):
+    """A record that ends before the truck leaves (speed typed as 6 km/h): one line that
+    names the workbook and the run (it named neither)."""
+    folder, _ = case
+    path, _ = _variant(folder, "slow.xlsx", speed_kmh=6.0)
+    code = main(["identify", str(path), "--model", MODEL, "--out", str(folder / "slow"),
+                 "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert f"{path}: run 'R1' (sheet 'run_R1'): run record ends" in err
