@@ -195,6 +195,9 @@ def run(args) -> int:
                                                   res.measured)
         identifications, failures = finite_results(identifications, failures, args.workbook)
         print(format_identification(identifications, failures))
+    elif not workbook.runs and not args.skip_identify:
+        print(f"\n{args.workbook}: no truck runs (sheet 'runs'), so no truck to identify",
+              flush=True)
     write_all(res, identifications, out, input_paths(args), failures)
     more = ("identification/",) if identifications or failures else ()
     print("\n" + written_line(res, out, *more))

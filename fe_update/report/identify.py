@@ -235,8 +235,14 @@ def _info_rows(res: IdentificationResult) -> list[tuple[str, str, object, object
             ("particles", "particles", res.n_particles, None),
             ("seed", "seed", res.seed, None),
             ("log_likelihood", "log-likelihood", res.log_likelihood, numbers.RATIO)]
-    rows += [(f"noise_std_m_s2_{s}", f"noise std at {s} (m/s²)", v, numbers.ACCELERATION)
+    # smc: the error std its error model estimated (the stated logger noise is in 'fit');
+    # bootstrap: the noise std the filter was given
+    words = "estimated error std" if res.method == "smc" else "noise std"
+    rows += [(f"noise_std_m_s2_{s}", f"{words} at {s} (m/s²)", v, numbers.ACCELERATION)
              for s, v in zip(res.sensor_ids, res.noise_std_m_s2)]
+    rows.append(("prior_columns", "prior_lower / prior_upper of the parameters",
+                 "the prior's 2.5 % and 97.5 % quantiles" if res.method == "smc" else
+                 "the prior's bounds", None))
     return rows
 
 

@@ -65,3 +65,19 @@ def test_a_run_that_cannot_be_identified_is_reported_and_the_rest_written(tmp_pa
     assert "Survey error: the road estimate" in r1 and "Murphy &amp; Topel" in r1
     identified = next(r for r in summary["runs"] if r["run"] == "R1")
     assert set(identified["std_given_road"]) == set(identified["parameters"])
+
+
+def test_a_workbook_without_runs_says_there_is_no_truck_to_identify(tmp_path):
+    """An ambient-only workbook (what ``fe-update import`` writes): the calibration is
+    written, exit 0, no identification folder, and the terminal says why (it said nothing)."""
+    wb = read_workbook(ROOT / "field_data" / "example_bridge.xlsx")
+    book = tmp_path / "ambient_only.xlsx"
+    write_workbook(book, dataclasses.replace(wb, runs=(), vehicles={}))
+    out = tmp_path / "out"
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = main([str(book), "--model", str(ROOT / "models" / "example_bridge.toml"),
+                     "--out", str(out), "--no-progress"])
+    assert code == 0 and (out / "example_bridge.updated.toml").exists()
+    assert not (out / "identification").exists()
+    assert f"{book}: no truck runs (sheet 'runs'), so no truck to identify" in buf.getvalue()

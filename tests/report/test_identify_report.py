@@ -33,6 +33,13 @@ def test_smc_report_has_fit_prior_posterior_and_predictive_band(tmp_path):
     assert d.verdict in html and "What it assumed" in html
     # the smc prior columns are its quantiles (a 95 % high above a "prior high" read as a bug)
     assert "prior 2.5 %" in html and "prior 97.5 %" in html and "prior high" not in html
+    # the run details' std per sensor is the error model's estimate, not the logger noise,
+    # and the xlsx says what its prior columns hold
+    sid = res.sensor_ids[0]
+    assert f"estimated error std at {sid}" in html and f"noise std at {sid}" not in html
+    info = dict(zip(sheets["info"].iloc[:, 0], sheets["info"].iloc[:, 1]))
+    assert info[f"noise_std_m_s2_{sid}"] == pytest.approx(d.sigma_hat[0], rel=1e-9)
+    assert info["prior_columns"] == "the prior's 2.5 % and 97.5 % quantiles"
     doc = json.loads((tmp_path / "identification.json").read_text())
     assert doc["method"] == "smc" and doc["fit"]["verdict"] == d.verdict
 
