@@ -19,6 +19,13 @@ def register(subparsers) -> None:
     p.add_argument("--channels", required=True, metavar="MAP.csv",
                    help="channel table: channel, sensor_id, x_m, y_m, unit (g or m/s2)"
                         "[, direction][, file]")
+    p.add_argument("--runs", metavar="RUNS.csv",
+                   help="truck runs: the 'runs' sheet's columns with 'file' (the run's logger "
+                        "file, relative to this table) for record_sheet; needs --vehicles")
+    p.add_argument("--vehicles", metavar="VEHICLES.csv",
+                   help="the runs' vehicles: the 'vehicles' sheet's columns")
+    p.add_argument("--profile", metavar="PROFILE.csv",
+                   help="the surveyed deck profile: the 'profile' sheet's columns")
     p.add_argument("--references", default="",
                    help="multi-setup: reference sensor ids, comma separated")
     p.add_argument("--resample", type=float, metavar="HZ",
@@ -42,12 +49,15 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"{out}: expected a file name ending in .xlsx")
     if out.exists() and not out.is_dir() and not args.force:
         raise InputError(f"{out}: already exists; pass --force to overwrite it")
-    outputs = RunOutputs([*args.data, args.channels])
+    tables = [t for t in (args.runs, args.vehicles, args.profile) if t]
+    outputs = RunOutputs([*args.data, args.channels, *tables])
     outputs.file(out, "OUT.xlsx")  # checked and locked before any work; parents are made
     refs = tuple(s.strip() for s in args.references.split(",") if s.strip())
     progress = TerminalProgress(quiet=args.quiet)
     wb = import_workbook(args.data, args.channels, references=refs, resample_hz=args.resample,
-                         bridge=args.bridge, date=args.date, progress=progress)
+                         bridge=args.bridge, date=args.date, progress=progress,
+                         runs_table=args.runs, vehicles_table=args.vehicles,
+                         profile_table=args.profile)
     with outputs.staged() as tmp:
         progress.stage(f"writing {out.name}")
         write_workbook(tmp["OUT.xlsx"], wb)
@@ -57,11 +67,13 @@ def run(args: argparse.Namespace) -> int:
     what = "ambient record" if wb.ambient is not None else f"{len(wb.setups)} setups"
     n = wb.ambient.n_samples if wb.ambient is not None else sum(
         s.record.n_samples for s in wb.setups)
-    print(f"wrote {out}: {len(wb.sensors)} sensors, {what}, {n} samples at "
+    runs = f", {len(wb.runs)} truck run(s)" if wb.runs else ""
+    profile = ", profile" if wb.profile is not None else ""
+    print(f"wrote {out}: {len(wb.sensors)} sensors, {what}{runs}{profile}, {n} samples at "
           f"{wb.test_info.sampling_rate_hz:g} Hz (accelerations in m/s2)")
-    print("truck runs are not imported: add each run's record sheet and its row of sheet "
-          "'runs' (and sheets 'vehicles' and 'profile') as the README's field-workbook "
-          "section says")
+    if not wb.runs:
+        print("no truck runs: give them with --runs RUNS.csv --vehicles VEHICLES.csv "
+              "(and --profile PROFILE.csv) to identify the truck")
     return 0
 
 

@@ -17,6 +17,11 @@ file must share one rate and length; a different rate, or asking for another one
 unless ``resample_hz`` is given (polyphase resampling, ``scipy.signal.resample_poly``, whose
 anti-alias FIR removes content above the new Nyquist frequency).
 
+Truck runs (optional): a runs table (CSV) with the ``runs`` sheet's columns but ``file`` (the
+run's logger file, relative to the table) in place of ``record_sheet``, a vehicles table with
+the ``vehicles`` sheet's columns and a profile table with the ``profile`` sheet's; each run's
+file becomes its record sheet ``run_<run_id>``, read with the same channel table.
+
 Every problem is one :class:`~fe_update.errors.InputError` line naming the file and the
 row, column, channel or dataset.
 """
@@ -399,11 +404,14 @@ def _sensors(table_path, rows) -> tuple[S.Sensor, ...]:
 
 
 def import_workbook(data_paths, channel_table, *, references=(), resample_hz=None,
-                    bridge: str = "", date: str = "", progress=None) -> S.FieldWorkbook:
+                    bridge: str = "", date: str = "", progress=None, runs_table=None,
+                    vehicles_table=None, profile_table=None) -> S.FieldWorkbook:
     """Build a field workbook (not written) from logger files and a channel table.
 
     One data file: sheet ``ambient``. Several: a multi-setup test (``setups``), one setup per
-    file named after it, with ``references`` the sensor ids that stayed put. ``progress``
+    file named after it, with ``references`` the sensor ids that stayed put. ``runs_table``,
+    ``vehicles_table``, ``profile_table`` (CSV paths, optional): the truck runs, their
+    vehicles and the surveyed profile (module docstring). ``progress``
     (:class:`fe_update.progress.Progress`, optional) hears one unit per file read.
     """
     progress = progress or NO_PROGRESS
@@ -418,11 +426,12 @@ def import_workbook(data_paths, channel_table, *, references=(), resample_hz=Non
     rows = read_channel_table(channel_table)
     if resample_hz is not None and not (resample_hz > 0 and math.isfinite(resample_hz)):
         raise InputError(f"--resample: {resample_hz!r} is invalid; expected a rate in Hz > 0")
-    names = {p.name.lower() for p in data_paths}
+    run_files = [] if runs_table is None else _run_files(runs_table)
+    names = {p.name.lower() for p in data_paths + run_files}
     for r in rows:
         if r.file and r.file.lower() not in names:
             raise _map_error(channel_table, r.row, "file", f"{r.file!r} is not one of the data "
-                             f"files given ({', '.join(p.name for p in data_paths)})")
+                             f"files given ({', '.join(p.name for p in data_paths + run_files)})")
     records = []
     progress.stage("reading the logger files", total=len(data_paths))
     for k, path in enumerate(data_paths):
@@ -431,21 +440,31 @@ def import_workbook(data_paths, channel_table, *, references=(), resample_hz=Non
         records.append(_file_record(path, channel_table, mine, read_data_file(path), sheet,
                                     resample_hz))
         progress.advance()
-    fs = {round(rec.sampling_rate_hz, 9) for rec in records}
+    vehicles = _vehicles(vehicles_table, runs_table)
+    runs = () if runs_table is None else _read_runs_table(runs_table, vehicles, channel_table,
+                                                          rows, resample_hz)
+    profile = None
+    if profile_table is not None:
+        from fe_update.workbook.reader import _read_profile
+
+        profile = _read_profile(csv_sheet(profile_table))
+    fs = {round(rec.sampling_rate_hz, 9) for rec in records + [r.record for r in runs]}
     if len(fs) > 1:
         raise InputError(f"{', '.join(map(str, data_paths))}: the files are sampled at "
                          f"{sorted(fs)} Hz; pass --resample HZ to bring them to one rate")
     info = S.TestInfo(bridge=bridge, date=date, sampling_rate_hz=records[0].sampling_rate_hz)
     sensors = _sensors(channel_table, rows)
+    truck = {"runs": runs, "vehicles": vehicles, "profile": profile}
     if len(records) == 1:
-        return S.FieldWorkbook(path="", test_info=info, sensors=sensors, ambient=records[0])
+        return S.FieldWorkbook(path="", test_info=info, sensors=sensors, ambient=records[0],
+                               **truck)
     refs = tuple(references)
     if not refs:
         raise InputError("several data files make a multi-setup test: name its reference "
                          "sensors with --references ID,ID,...")
     _check_setups(refs, sensors, data_paths, records)
     setups = tuple(S.Setup(p.stem[:31], rec, refs) for p, rec in zip(data_paths, records))
-    return S.FieldWorkbook(path="", test_info=info, sensors=sensors, setups=setups)
+    return S.FieldWorkbook(path="", test_info=info, sensors=sensors, setups=setups, **truck)
 
 
 def _check_setups(refs, sensors, data_paths, records) -> None:
@@ -470,3 +489,91 @@ def _check_setups(refs, sensors, data_paths, records) -> None:
                                  "but is not a reference; a roving sensor is in one file "
                                  "only (or name it in --references)")
             first[sid] = path
+
+
+# ------------------------------------------------------------------------ truck runs
+
+#: the runs table: the ``runs`` sheet's columns with the logger ``file`` for the record sheet
+RUN_TABLE_COLUMNS = tuple("file" if c == "record_sheet" else c for c in S.RUN_COLUMNS)
+
+
+def csv_sheet(path: str | os.PathLike):
+    """A CSV table as a :class:`~fe_update.workbook.sheets.Sheet` of text cells without a
+    sheet name, so the workbook's own table checks read it and name the file, row and
+    column."""
+    import csv
+
+    from fe_update.workbook.sheets import Sheet
+
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            rows = list(csv.reader(fh))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot be read as a CSV table ({exc})") from None
+    width = max((len(r) for r in rows), default=0)
+    cells = np.empty((len(rows), width), dtype=object)
+    for i, r in enumerate(rows):
+        cells[i] = [c.strip() for c in r] + [""] * (width - len(r))
+    return Sheet(str(path), "", cells)
+
+
+def _run_files(path) -> list[Path]:
+    """The logger files the runs table names (its ``file`` column), as paths."""
+    from fe_update.workbook.sheets import read_table
+
+    table = read_table(csv_sheet(path), RUN_TABLE_COLUMNS)
+    out = []
+    for row in table.rows:
+        file = Path(table.text(row, "file", "the run's logger file"))
+        out.append(file if file.is_absolute() else Path(path).parent / file)
+    return out
+
+
+def _vehicles(vehicles_table, runs_table) -> dict:
+    if vehicles_table is None:
+        if runs_table is not None:
+            raise InputError(f"{runs_table}: truck runs need their vehicles: give the "
+                             "vehicles table too (--vehicles VEHICLES.csv)")
+        return {}
+    from fe_update.workbook.reader import _read_vehicles
+
+    return _read_vehicles(csv_sheet(vehicles_table))
+
+
+def _read_runs_table(path, vehicles: dict, channel_table, rows, resample_hz) -> tuple:
+    """The runs of the runs table (module docstring), each with its logger file's record."""
+    from fe_update.workbook.sheets import read_table
+
+    table = read_table(csv_sheet(path), RUN_TABLE_COLUMNS)
+    if not table.rows:
+        raise InputError(f"{path}: the runs table has no rows below its header")
+    runs, seen = [], {}
+    for row in table.rows:
+        run_id = table.text(row, "run_id", "a run id")
+        if run_id.lower() in seen:
+            raise table.error(row, "run_id", f"{run_id!r} appears twice (already in row "
+                              f"{seen[run_id.lower()]})")
+        seen[run_id.lower()] = row + 1
+        vehicle = table.text(row, "vehicle_id", "a vehicle_id of the vehicles table")
+        known = {k.lower(): k for k in vehicles}
+        if vehicle.lower() not in known:
+            raise table.error(row, "vehicle_id", f"{vehicle!r} is not a vehicle_id of the "
+                              f"vehicles table (known: {', '.join(vehicles)})")
+        direction = table.number(row, "direction", "+1 or -1")
+        if direction not in (1.0, -1.0):
+            raise table.error(row, "direction", f"{direction:g} is not a direction; expected "
+                              "+1 (towards +x) or -1 (towards -x)")
+        data = _run_files(path)[table.rows.index(row)]
+        mine = [r for r in rows if not r.file or r.file.lower() == data.name.lower()]
+        record = _file_record(data, channel_table, mine, read_data_file(data),
+                              f"run_{run_id}"[:31], resample_hz)
+        entry = table.number(row, "entry_time_s", "a record time in s")
+        if not record.time_s[0] <= entry <= record.time_s[-1]:
+            raise table.error(row, "entry_time_s", f"{entry:.10g} s is outside the record of "
+                              f"{data.name} (0 to {record.time_s[-1]:.10g} s)")
+        runs.append(S.Run(run_id=run_id, vehicle_id=known[vehicle.lower()],
+                          speed_kmh=table.positive(row, "speed_kmh", "km/h"),
+                          lane_y_m=table.number(row, "lane_y_m", "a transverse position in m"),
+                          direction=int(direction), record_sheet=record.sheet,
+                          entry_time_s=entry, record=record))
+    return tuple(runs)

@@ -111,8 +111,9 @@ class Sheet:
         return int(self.cells.shape[0])
 
     def where(self, row: int | None = None, column: str | None = None) -> str:
-        """Location prefix; ``row`` is 0-based (Excel row ``row + 1``)."""
-        text = f"{self.path}: sheet {self.name!r}"
+        """Location prefix; ``row`` is 0-based (Excel row ``row + 1``). A sheet without a
+        name is a file of its own (a CSV table): its path alone."""
+        text = f"{self.path}: sheet {self.name!r}" if self.name else str(self.path)
         if row is not None:
             text += f", row {row + 1}"
         if column is not None:

@@ -289,10 +289,70 @@ def test_cli_makes_missing_folders_and_refuses_a_folder_as_out(tmp_path):
     res = run(tmp_path / "new" / "sub" / "wb.xlsx")
     assert res.returncode == 0, res.stderr
     assert read_workbook(tmp_path / "new" / "sub" / "wb.xlsx").ambient.n_samples == N
-    assert "truck runs are not imported" in res.stdout
+    assert "no truck runs: give them with --runs" in res.stdout
     folder = tmp_path / "x.xlsx"
     folder.mkdir()
     res = run(folder, "--force")
     err = res.stderr.strip().splitlines()
     assert res.returncode == 2 and len(err) == 1 and "is a folder" in err[0], res.stderr
     assert "Traceback" not in res.stderr and list(folder.iterdir()) == []
+
+
+def _truck_tables(tmp_path, entry="1.0", vehicle="T1"):
+    runs = _table(tmp_path / "runs.csv", [("R1", "pass1.tdms", vehicle, 40.0, -1.5, 1, entry)],
+                  header=("run_id", "file", "vehicle_id", "speed_kmh", "lane_y_m",
+                          "direction", "entry_time_s"))
+    vehicles = _table(tmp_path / "vehicles.csv", [("T1", 2, 4.5, 1.8, 62.0, 120.0)],
+                      header=("vehicle_id", "axle_count", "axle_spacing_m", "track_width_m",
+                              "front_axle_load_kN", "rear_axle_load_kN"))
+    profile = _table(tmp_path / "profile.csv", [(c, 0.5 * c, 0.5 * c, 0.5 * c + 1.0)
+                                                for c in (-10.0, 0.0, 10.0, 20.0)],
+                     header=("chainage_m", "elevation_mm", "left_mm", "right_mm"))
+    return runs, vehicles, profile
+
+
+def test_truck_runs_vehicles_and_profile_are_imported(tmp_path):
+    """Reference: the tables and signals written here (g converted by hand). A run's TDMS
+    file becomes its record sheet, beside the ambient CSV; the workbook reads back with its
+    run, vehicle and profile as written (import wrote no runs before)."""
+    ambient = write_csv(tmp_path / "ambient.csv")
+    write_tdms(tmp_path / "pass1.tdms", {n: 2.0 * d for n, d in SIGNALS.items()})
+    runs, vehicles, profile = _truck_tables(tmp_path)
+    wb = import_workbook([ambient], _map(tmp_path), runs_table=runs, vehicles_table=vehicles,
+                         profile_table=profile)
+    from fe_update.workbook import write_workbook
+
+    write_workbook(tmp_path / "wb.xlsx", wb)
+    back = read_workbook(tmp_path / "wb.xlsx")
+    run = back.runs[0]
+    assert (run.run_id, run.vehicle_id, run.speed_kmh, run.lane_y_m, run.direction,
+            run.entry_time_s, run.record_sheet) == ("R1", "T1", 40.0, -1.5, 1, 1.0, "run_R1")
+    np.testing.assert_allclose(run.record.data, 2.0 * _expected(), rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(back.ambient.data, _expected(), rtol=1e-6, atol=1e-12)
+    v = back.vehicles["T1"]
+    assert (v.axle_spacing_m, v.track_width_m, v.front_axle_load_kN) == (4.5, 1.8, 62.0)
+    np.testing.assert_array_equal(back.profile.right_mm, [-4.0, 1.0, 6.0, 11.0])
+
+
+def test_bad_truck_tables_are_one_line_naming_file_row_and_column(tmp_path):
+    """The runs table is checked as the workbook's ``runs`` sheet is, its errors naming the
+    CSV file, row and column: runs without vehicles, an unknown vehicle, an entry time
+    outside the run's record, a speed that is not positive."""
+    ambient = write_csv(tmp_path / "ambient.csv")
+    write_tdms(tmp_path / "pass1.tdms")
+    runs, vehicles, _ = _truck_tables(tmp_path)
+    with pytest.raises(InputError, match="runs.csv: truck runs need their vehicles"):
+        import_workbook([ambient], _map(tmp_path), runs_table=runs)
+    cases = [({"vehicle": "T9"}, ("runs.csv, row 2, column 'vehicle_id': 'T9' is not a "
+                                  "vehicle_id of the vehicles table")),
+             ({"entry": "9.5"}, ("runs.csv, row 2, column 'entry_time_s': 9.5 s is outside "
+                                 "the record of pass1.tdms"))]
+    for change, message in cases:
+        runs, vehicles, _ = _truck_tables(tmp_path, **change)
+        with pytest.raises(InputError, match=message):
+            import_workbook([ambient], _map(tmp_path), runs_table=runs,
+                            vehicles_table=vehicles)
+    runs, vehicles, _ = _truck_tables(tmp_path)
+    runs.write_text(runs.read_text().replace(",40.0,", ",-40,"))
+    with pytest.raises(InputError, match="runs.csv, row 2, column 'speed_kmh'"):
+        import_workbook([ambient], _map(tmp_path), runs_table=runs, vehicles_table=vehicles)
