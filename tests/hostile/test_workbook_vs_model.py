@@ -126,15 +126,18 @@ def test_an_ssi_that_cannot_fit_is_refused_with_its_estimate(tmp_path, capsys):
     assert "SSI-cov of" in line and "needs about" in line and "--max-memory-gb" in line
 
 
-def test_update_model_refuses_a_dead_run_channel_before_the_updating(tmp_path, capsys):
+def test_update_model_refuses_a_dead_run_channel_before_the_updating(tmp_path, capsys,
+                                                                     monkeypatch):
     """A constant channel in a truck run's record: ``update_model.py`` stops before any FE
     run, in one line naming the workbook, the sheet, the run and the sensor (the run was
     otherwise reported after the updating as "no particle has a finite likelihood")."""
-    import time
+    import importlib
     from dataclasses import replace
 
     from fe_update.cli.main_job import main as main_job
     from fe_update.workbook import read_workbook, write_workbook
+
+    calibrate = importlib.import_module("fe_update.updating.calibrate")  # the module
 
     wb = read_workbook(ROOT / "field_data" / "example_bridge.xlsx")
     run = wb.runs[1]
@@ -144,11 +147,13 @@ def test_update_model_refuses_a_dead_run_channel_before_the_updating(tmp_path, c
                  for r in wb.runs)
     path = tmp_path / "dead.xlsx"
     write_workbook(path, replace(wb, path=str(path), runs=runs))
-    t0 = time.process_time()
+    def no_updating(*args, **kwargs):
+        raise AssertionError("the updating started")
+
+    monkeypatch.setattr(calibrate, "update_bridge_model", no_updating)
     assert main_job([str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"error: {path}: sheet '{run.record.sheet}' "
                                                f"(run '{run.run_id}'): sensor "
                                                f"'{run.record.sensor_ids[3]}' is constant")
-    assert time.process_time() - t0 < 20
     assert not (tmp_path / "out").exists()
