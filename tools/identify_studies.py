@@ -6,7 +6,8 @@ Usage: ``python tools/identify_studies.py --out DIR [--study noise sensor prior 
 SS beam of :mod:`fe_update.identify.studies` and identifies them with the default tempered
 SMC and with the thesis's bootstrap filter; it writes
 ``DIR/studies.xlsx`` (one sheet per study), ``DIR/study_<name>.png`` and prints the tables.
-The folder is written atomically (:func:`fe_update.outputs.staged_folder`).
+The folder is reserved before the studies and written atomically
+(:class:`fe_update.outputs.RunOutputs`); its marker names this tool as its writer.
 """
 
 from __future__ import annotations

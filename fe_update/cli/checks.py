@@ -7,8 +7,6 @@ a sensor or a lane off the deck would otherwise surface deep in the FE interpola
 
 from __future__ import annotations
 
-import numpy as np
-
 from fe_update.errors import InputError
 
 #: tolerance on the deck edges, m (positions typed to the millimetre)
@@ -51,19 +49,6 @@ def check_runs_on_deck(workbook, model, model_path, runs=None) -> None:
                 raise InputError(f"{workbook.path}: sheet 'runs', run {run.run_id!r}: "
                                  f"lane_y_m = {run.lane_y_m:g} puts a wheel at y = {y:g} m, off "
                                  f"{_deck_text(model, model_path)}")
-
-
-def check_run_signals(workbook, runs=None) -> None:
-    """No sensor of a run's record (``runs``: those to check, default all) is constant: a
-    dead channel has no variance, so no error model can weigh it (the sampler found no
-    particle with a finite likelihood, and said nothing of the sensor)."""
-    for run in workbook.runs if runs is None else runs:
-        rec = run.record
-        dead = np.flatnonzero(np.ptp(np.asarray(rec.data, float), axis=0) == 0)
-        if dead.size:
-            raise InputError(f"{workbook.path}: sheet {rec.sheet!r} (run {run.run_id!r}): "
-                             f"sensor {rec.sensor_ids[dead[0]]!r} is constant (no signal); a "
-                             "dead channel: remove its column from the sheet")
 
 
 def check_ambient_signal(workbook) -> None:

@@ -17,7 +17,7 @@ import json
 
 from fe_update.cli import seed as cli_seed
 from fe_update.cli.progress import TerminalProgress
-from fe_update.errors import InputError
+from fe_update.errors import InputError, ModelError
 from fe_update.finite import require_finite
 
 #: why an identification's estimate stops being finite, and what to change
@@ -101,16 +101,29 @@ def identification_bridge(model, modes: int | None, method: str):
     return fe_bridge(model, modes)
 
 
+def _named(exc: Exception, path: str, run) -> Exception:
+    """``exc`` with the workbook and the run in front, unless it names the workbook already
+    (the passage's own code cannot name them); an identification failure keeps its misfit."""
+    from fe_update.identify.whole_record import IdentificationFailure
+
+    if path and str(exc).startswith(str(path)):
+        return exc
+    where = f"{path}: run {run.run_id!r} (sheet {run.record.sheet!r})"
+    if isinstance(exc, IdentificationFailure):
+        return IdentificationFailure(f"{where}: {exc}", exc.misfit, exc.reason)
+    return (InputError if isinstance(exc, InputError) else ModelError)(f"{where}: {exc}")
+
+
 def run(args: argparse.Namespace) -> int:
     from fe_update.budget import require
     from fe_update.cli import about
-    from fe_update.cli.checks import (
-        check_run_signals,
-        check_runs_on_deck,
-        check_sensors_on_deck,
-        identify_estimate,
+    from fe_update.cli.checks import check_runs_on_deck, check_sensors_on_deck, identify_estimate
+    from fe_update.identify.workbook_runs import (
+        check_band,
+        identify_workbook_run,
+        require_signal,
+        select_run,
     )
-    from fe_update.identify.workbook_runs import check_band, identify_workbook_run, select_run
     from fe_update.model import load_model
     from fe_update.outputs import RunOutputs
     from fe_update.report.identify import write_report
@@ -129,7 +142,7 @@ def run(args: argparse.Namespace) -> int:
     model = load_model(args.model)
     check_sensors_on_deck(wb.path, wb.sensors, model, args.model)
     check_runs_on_deck(wb, model, args.model, [run])
-    check_run_signals(wb, [run])
+    require_signal(wb, run)
     check_band(options, wb, [run])
     require(identify_estimate(wb, run, options, model.geometry.total_length_m, args.modes))
     progress = TerminalProgress(quiet=args.quiet)  # after the inputs are known to be good
@@ -138,8 +151,11 @@ def run(args: argparse.Namespace) -> int:
         bridge = identification_bridge(model, args.modes, args.method)
     progress.stage(f"identifying the truck ({options.method}, {options.particles} particles, "
                    f"Model-{options.vehicle_model})")
-    res = identify_workbook_run(wb, bridge, args.run, options, seed=args.seed,
-                                profile_interpolation=args.profile_interpolation)
+    try:
+        res = identify_workbook_run(wb, bridge, args.run, options, seed=args.seed,
+                                    profile_interpolation=args.profile_interpolation)
+    except (InputError, ModelError) as exc:
+        raise _named(exc, wb.path, run) from None
     require_finite(f"{args.workbook}: run {res.run_id}", IDENTIFY_DIVERGED, mean=res.mean,
                    std=res.std, ci95=res.ci95)
     progress.stage("writing the report")

@@ -17,7 +17,7 @@ def register(subparsers) -> None:
                    help="logger file(s): .csv, .uff/.unv (dataset 58), .tdms; several files "
                         "make a multi-setup test (one setup per file)")
     p.add_argument("--channels", required=True, metavar="MAP.csv",
-                   help="channel table: channel, sensor_id, x_m, y_m, unit (g or m/s2)"
+                   help="channel table: channel, sensor_id, x_m, y_m, unit (g, m/s2 or mm/s2)"
                         "[, direction][, file]")
     p.add_argument("--runs", metavar="RUNS.csv",
                    help="truck runs: the 'runs' sheet's columns with 'file' (the run's logger "

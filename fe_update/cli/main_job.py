@@ -70,13 +70,12 @@ def check_runs(workbook, model, args) -> None:
     """Before the updating starts: every run to identify has its wheels on the deck and fits
     the work budget (the identification comes after minutes of updating)."""
     from fe_update.budget import require
-    from fe_update.cli.checks import check_run_signals, check_runs_on_deck, identify_estimate
+    from fe_update.cli.checks import check_runs_on_deck, identify_estimate
     from fe_update.identify.workbook_runs import check_band
 
     if args.skip_identify or not workbook.runs:
         return
     check_runs_on_deck(workbook, model, args.model)
-    check_run_signals(workbook)
     options = _identify_options(args)
     check_band(options, workbook, workbook.runs)
     for run in workbook.runs:

@@ -192,6 +192,18 @@ def measured_damping(wb, measured=None) -> DampingLaw | None:
 FROM_WORKBOOK = "workbook"
 
 
+def require_signal(wb, run) -> None:
+    """No sensor of the run's record is constant: a dead channel has no variance, so no
+    error model can weigh it (the sampler then found no particle with a finite likelihood
+    and named no sensor). Checked before any FE work."""
+    dead = run.record.constant_sensors()
+    if dead:
+        raise InputError(f"{wb.path}: sheet {run.record.sheet!r} (run {run.run_id!r}): "
+                         f"sensor {dead[0]!r} is constant (no signal): a dead channel; leave "
+                         "the sensor out of the workbook (sheet 'sensors' and its column in "
+                         "every record sheet) or replace the record")
+
+
 def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptions,
                           seed: int = 0, profile_interpolation: str = "cubic",
                           damping: DampingLaw | None | str = FROM_WORKBOOK):
@@ -209,6 +221,7 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
     Returns an :class:`~fe_update.identify.result.IdentificationResult`.
     """
     run_ = select_run(wb, run_id)
+    require_signal(wb, run_)
     options = with_workbook_band(options, wb.test_info)
     measured = options.uses_measured_damping
     law = None
@@ -235,9 +248,8 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
     errors, error_sentence = road_errors(estimate, options, seed)
     passage = Passage(run_.speed_kmh, run_.lane_y_m, run_.direction, run_.entry_time_s, road,
                       errors)
-    res = _in_context(str(wb.path or ""), f"run {run_.run_id!r} (sheet {rec.sheet!r})",
-                      identify_passage, bridge, nominal, record, passage, options,
-                      np.random.default_rng(seed), seed=seed)
+    res = identify_passage(bridge, nominal, record, passage, options,
+                           np.random.default_rng(seed), seed=seed)
     added = (estimate.sentence(),) if smc and estimate is not None else ()
     error_sentence = res.extra.get("survey_error_note", error_sentence)
     added += (error_sentence,) if error_sentence else ()
@@ -246,23 +258,6 @@ def identify_workbook_run(wb, bridge, run_id: str | None, options: IdentifyOptio
     elif smc:
         added += (MODEL_RATIO,)
     return replace(res, choices=res.choices + added) if added else res
-
-
-def _in_context(path: str, run: str, fn, *args, **kwargs):
-    """``fn(*args, **kwargs)``, its input errors and failures to explain the record prefixed
-    with the workbook ``path`` and the ``run`` (and its sheet), which the passage's own code
-    cannot name; an error that already names the workbook is left as it is."""
-    from fe_update.identify.whole_record import IdentificationFailure
-
-    where = f"{path}: {run}" if path else run
-    try:
-        return fn(*args, **kwargs)
-    except IdentificationFailure as exc:
-        raise IdentificationFailure(f"{where}: {exc}", exc.misfit, exc.reason) from None
-    except InputError as exc:
-        if path and str(exc).startswith(path):
-            raise
-        raise InputError(f"{where}: {exc}") from None
 
 
 def _chain_bridge(model, fs_hz: float, measurement, options: IdentifyOptions,

@@ -249,7 +249,8 @@ def _info_rows(res: IdentificationResult) -> list[tuple[str, str, object, object
 def _info_block(res: IdentificationResult, page: bool = False) -> Block:
     """The run details with each number in its quantity's digits; ``page``: the keys in
     words (the xlsx keeps them as keys)."""
-    rows = _info_rows(res)
+    # the page names its prior columns in its headers; the xlsx says what its keys hold
+    rows = [r for r in _info_rows(res) if not (page and r[0] == "prior_columns")]
     df = pd.DataFrame({"key": [r[1] if page else r[0] for r in rows],
                        "value": pd.Series([r[2] for r in rows], dtype=object)})
     return Block(df, quantities={"key": None, "value": [r[3] for r in rows]})

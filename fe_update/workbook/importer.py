@@ -106,7 +106,7 @@ def read_channel_table(path: str | os.PathLike) -> tuple[ChannelRow, ...]:
         raise _map_error(path, 1, missing[0], f"column is missing; expected columns "
                          f"{', '.join(MAP_COLUMNS)} (found: {', '.join(rows[0])})")
     col = {name: header.index(name) for name in header if name}
-    out, seen = [], {}
+    out, seen, channels = [], {}, {}
     for r, cells in enumerate(rows[1:], start=2):
         if not any(c.strip() for c in cells):
             continue
@@ -127,12 +127,13 @@ def read_channel_table(path: str | os.PathLike) -> tuple[ChannelRow, ...]:
             raise _map_error(path, r, "sensor_id", f"{get['sensor_id']!r} appears twice "
                              f"(already in row {seen[key]})")
         seen[key] = r
-        channel = ("channel", get["channel"], get.get("file", "").lower())
-        if channel in seen:
+        file = get.get("file", "").lower()
+        twin = next((row for (ch, f), row in channels.items() if ch == get["channel"]
+                     and (f == file or not f or not file)), None)
+        if twin is not None:  # an empty file cell is every file
             raise _map_error(path, r, "channel", f"{get['channel']!r} is mapped to a second "
-                             f"sensor (already in row {seen[channel]}); one channel is one "
-                             "sensor")
-        seen[channel] = r
+                             f"sensor (already in row {twin}); one channel is one sensor")
+        channels[(get["channel"], file)] = r
         out.append(ChannelRow(r, get["channel"], get["sensor_id"],
                               _number(path, r, "x_m", get["x_m"]),
                               _number(path, r, "y_m", get["y_m"]), UNITS[unit],
@@ -152,7 +153,10 @@ TIME_UNITS = {"s": 1.0, "sec": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6}
 def _time_scale(path, name: str) -> float:
     """Seconds per unit of the time column ``name``: the unit after 'time' (``time_s``,
     ``Time [ms]``, ``time (s)``), seconds when none is written; any other is refused."""
-    unit = name.lower()[4:].strip(" _-[]()")
+    rest = name.lower()[4:]
+    if not rest or rest[0] not in " _-[(/":  # 'time', 'Timestamp': seconds, as before
+        return 1.0
+    unit = rest.strip(" _-[]()/")
     if not unit:
         return 1.0
     if unit not in TIME_UNITS:
@@ -330,6 +334,9 @@ def _resample(ch: RawChannel, target_hz: float, path) -> np.ndarray:
 def _file_record(path, table_path, rows, channels, sheet: str,
                  resample_hz: float | None) -> S.Record:
     """The record of one data file: the mapped channels, in m/s2, one rate and length."""
+    if not rows:
+        raise InputError(f"{table_path}: no row maps a channel of {path} (its 'file' column "
+                         "names other files); expected at least one")
     picked = []
     for r in rows:
         if r.channel not in channels:
@@ -341,10 +348,6 @@ def _file_record(path, table_path, rows, channels, sheet: str,
         if stated is not None and stated != r.scale:
             raise _map_error(table_path, r.row, "unit", f"{path} states {ch.unit!r} for "
                              f"{ch.where}, another unit than this row's; expected the file's")
-        if np.ptp(ch.data) == 0:
-            raise _map_error(table_path, r.row, "channel", f"{path}: {ch.where} (sensor "
-                             f"{r.sensor_id!r}) is constant ({ch.data[0]:g} in every sample): "
-                             "a dead channel; leave it out of the channel table")
         picked.append((r, ch))
     rates = {round(1.0 / ch.dt, 9) for _, ch in picked}
     if resample_hz is None and len(rates) > 1:
@@ -367,8 +370,15 @@ def _file_record(path, table_path, rows, channels, sheet: str,
         raise InputError(f"{path}: {short[1][1].where} has {short[0].size} samples, others "
                          f"up to {max(n)}; every channel must cover the same time")
     data = np.column_stack(columns)
-    return S.Record(sheet=sheet, time_s=np.round(np.arange(data.shape[0]) / fs, 9), data=data,
-                    sensor_ids=tuple(r.sensor_id for r, _ in picked), sampling_rate_hz=fs)
+    record = S.Record(sheet=sheet, time_s=np.round(np.arange(data.shape[0]) / fs, 9),
+                      data=data, sensor_ids=tuple(r.sensor_id for r, _ in picked),
+                      sampling_rate_hz=fs)
+    for r, ch in picked:
+        if r.sensor_id in record.constant_sensors():
+            raise _map_error(table_path, r.row, "channel", f"{path}: {ch.where} (sensor "
+                             f"{r.sensor_id!r}) is constant ({ch.data[0]:g} in every sample): "
+                             "a dead channel; leave it out of the channel table")
+    return record
 
 
 def _checked(path, ch: RawChannel) -> RawChannel:
@@ -416,7 +426,7 @@ def import_workbook(data_paths, channel_table, *, references=(), resample_hz=Non
     """
     progress = progress or NO_PROGRESS
     data_paths = [Path(p) for p in data_paths]
-    stems = [p.stem[:31] for p in data_paths]  # a setup's id (and sheet) per file
+    stems = [p.stem[:31].lower() for p in data_paths]  # a setup's id per file (any case)
     twice = next((k for k in range(len(stems)) if stems[k] in stems[:k]), None)
     if twice is not None:
         other = data_paths[stems.index(stems[twice])]
@@ -440,20 +450,22 @@ def import_workbook(data_paths, channel_table, *, references=(), resample_hz=Non
         records.append(_file_record(path, channel_table, mine, read_data_file(path), sheet,
                                     resample_hz))
         progress.advance()
+    sensors = _sensors(channel_table, rows)
     vehicles = _vehicles(vehicles_table, runs_table)
     runs = () if runs_table is None else _read_runs_table(runs_table, vehicles, channel_table,
-                                                          rows, resample_hz)
+                                                          rows, sensors, resample_hz)
     profile = None
     if profile_table is not None:
         from fe_update.workbook.reader import _read_profile
 
         profile = _read_profile(csv_sheet(profile_table))
-    fs = {round(rec.sampling_rate_hz, 9) for rec in records + [r.record for r in runs]}
-    if len(fs) > 1:
-        raise InputError(f"{', '.join(map(str, data_paths))}: the files are sampled at "
-                         f"{sorted(fs)} Hz; pass --resample HZ to bring them to one rate")
+    rates = dict(zip(data_paths + run_files, [rec.sampling_rate_hz for rec in records] +
+                     [r.record.sampling_rate_hz for r in runs]))
+    if len({round(f, 9) for f in rates.values()}) > 1:
+        raise InputError("the files are sampled at different rates (" + ", ".join(
+            f"{p.name} {f:g} Hz" for p, f in rates.items()) + "); pass --resample HZ to bring "
+            "them to one rate")
     info = S.TestInfo(bridge=bridge, date=date, sampling_rate_hz=records[0].sampling_rate_hz)
-    sensors = _sensors(channel_table, rows)
     truck = {"runs": runs, "vehicles": vehicles, "profile": profile}
     if len(records) == 1:
         return S.FieldWorkbook(path="", test_info=info, sensors=sensors, ambient=records[0],
@@ -463,6 +475,8 @@ def import_workbook(data_paths, channel_table, *, references=(), resample_hz=Non
         raise InputError("several data files make a multi-setup test: name its reference "
                          "sensors with --references ID,ID,...")
     _check_setups(refs, sensors, data_paths, records)
+    canonical = {sn.sensor_id.lower(): sn.sensor_id for sn in sensors}  # as the table spells
+    refs = tuple(canonical.get(r.lower(), r) for r in refs)
     setups = tuple(S.Setup(p.stem[:31], rec, refs) for p, rec in zip(data_paths, records))
     return S.FieldWorkbook(path="", test_info=info, sensors=sensors, setups=setups, **truck)
 
@@ -470,19 +484,21 @@ def import_workbook(data_paths, channel_table, *, references=(), resample_hz=Non
 def _check_setups(refs, sensors, data_paths, records) -> None:
     """A multi-setup test's rules (field-workbook contract): the references are sensors of
     the channel table and in every file; any other sensor is in one file only."""
-    ids = {sn.sensor_id for sn in sensors}
-    unknown = [r for r in refs if r not in ids]
+    ids = {sn.sensor_id.lower(): sn.sensor_id for sn in sensors}  # ids are case-insensitive
+    unknown = [r for r in refs if r.lower() not in ids]
     if unknown:
         raise InputError(f"--references: {unknown[0]!r} is not a sensor_id of the channel "
-                         f"table (sensors: {', '.join(sorted(ids))})")
+                         f"table (sensors: {', '.join(sorted(ids.values()))})")
+    refs = {r.lower() for r in refs}
     first: dict[str, Path] = {}
     for path, rec in zip(data_paths, records):
-        missing = [r for r in refs if r not in rec.sensor_ids]
+        recorded = {sid.lower() for sid in rec.sensor_ids}
+        missing = [ids[r] for r in sorted(refs) if r not in recorded]
         if missing:
             raise InputError(f"{path}: reference sensor {missing[0]!r} is not recorded in "
                              "this file; every setup records every reference")
         for sid in rec.sensor_ids:
-            if sid in refs:
+            if sid.lower() in refs:
                 continue
             if sid in first:
                 raise InputError(f"{path}: sensor {sid!r} is also recorded in {first[sid]} "
@@ -493,8 +509,8 @@ def _check_setups(refs, sensors, data_paths, records) -> None:
 
 # ------------------------------------------------------------------------ truck runs
 
-#: the runs table: the ``runs`` sheet's columns with the logger ``file`` for the record sheet
-RUN_TABLE_COLUMNS = tuple("file" if c == "record_sheet" else c for c in S.RUN_COLUMNS)
+#: characters Excel refuses in a sheet name (a run's record sheet is named after its id)
+_NOT_IN_SHEET_NAMES = str.maketrans({c: "_" for c in "[]:*?/\\"})
 
 
 def csv_sheet(path: str | os.PathLike):
@@ -521,12 +537,13 @@ def _run_files(path) -> list[Path]:
     """The logger files the runs table names (its ``file`` column), as paths."""
     from fe_update.workbook.sheets import read_table
 
-    table = read_table(csv_sheet(path), RUN_TABLE_COLUMNS)
-    out = []
-    for row in table.rows:
-        file = Path(table.text(row, "file", "the run's logger file"))
-        out.append(file if file.is_absolute() else Path(path).parent / file)
-    return out
+    table = read_table(csv_sheet(path), ("file",))
+    return [_run_file(path, table, row) for row in table.rows]
+
+
+def _run_file(path, table, row) -> Path:
+    file = Path(table.text(row, "file", "the run's logger file"))
+    return file if file.is_absolute() else Path(path).parent / file
 
 
 def _vehicles(vehicles_table, runs_table) -> dict:
@@ -540,40 +557,37 @@ def _vehicles(vehicles_table, runs_table) -> dict:
     return _read_vehicles(csv_sheet(vehicles_table))
 
 
-def _read_runs_table(path, vehicles: dict, channel_table, rows, resample_hz) -> tuple:
-    """The runs of the runs table (module docstring), each with its logger file's record."""
-    from fe_update.workbook.sheets import read_table
+def _read_runs_table(path, vehicles: dict, channel_table, rows, sensors, resample_hz
+                     ) -> tuple:
+    """The runs of the runs table (module docstring), each with its logger file's record
+    (checked as the workbook's ``runs`` sheet is: :func:`~fe_update.workbook.reader.
+    read_runs_table`). A record sheet is named ``run_<run_id>`` (characters a sheet name
+    cannot hold as ``_``, at most 31 characters)."""
+    from fe_update.workbook.reader import read_runs_table
 
-    table = read_table(csv_sheet(path), RUN_TABLE_COLUMNS)
-    if not table.rows:
-        raise InputError(f"{path}: the runs table has no rows below its header")
-    runs, seen = [], {}
-    for row in table.rows:
+    sheets: dict[str, int] = {}
+    every = {sn.sensor_id for sn in sensors}
+
+    def record_of(table, row):
+        data = _run_file(path, table, row)
         run_id = table.text(row, "run_id", "a run id")
-        if run_id.lower() in seen:
-            raise table.error(row, "run_id", f"{run_id!r} appears twice (already in row "
-                              f"{seen[run_id.lower()]})")
-        seen[run_id.lower()] = row + 1
-        vehicle = table.text(row, "vehicle_id", "a vehicle_id of the vehicles table")
-        known = {k.lower(): k for k in vehicles}
-        if vehicle.lower() not in known:
-            raise table.error(row, "vehicle_id", f"{vehicle!r} is not a vehicle_id of the "
-                              f"vehicles table (known: {', '.join(vehicles)})")
-        direction = table.number(row, "direction", "+1 or -1")
-        if direction not in (1.0, -1.0):
-            raise table.error(row, "direction", f"{direction:g} is not a direction; expected "
-                              "+1 (towards +x) or -1 (towards -x)")
-        data = _run_files(path)[table.rows.index(row)]
+        sheet = f"run_{run_id}".translate(_NOT_IN_SHEET_NAMES)[:31]
+        if sheet.lower() in sheets:
+            raise table.error(row, "run_id", f"{run_id!r} makes the record sheet {sheet!r}, as "
+                              f"the run in row {sheets[sheet.lower()] + 1} does; shorten the "
+                              "run ids so they differ in their first 27 characters")
+        sheets[sheet.lower()] = row
         mine = [r for r in rows if not r.file or r.file.lower() == data.name.lower()]
-        record = _file_record(data, channel_table, mine, read_data_file(data),
-                              f"run_{run_id}"[:31], resample_hz)
-        entry = table.number(row, "entry_time_s", "a record time in s")
-        if not record.time_s[0] <= entry <= record.time_s[-1]:
-            raise table.error(row, "entry_time_s", f"{entry:.10g} s is outside the record of "
-                              f"{data.name} (0 to {record.time_s[-1]:.10g} s)")
-        runs.append(S.Run(run_id=run_id, vehicle_id=known[vehicle.lower()],
-                          speed_kmh=table.positive(row, "speed_kmh", "km/h"),
-                          lane_y_m=table.number(row, "lane_y_m", "a transverse position in m"),
-                          direction=int(direction), record_sheet=record.sheet,
-                          entry_time_s=entry, record=record))
-    return tuple(runs)
+        try:
+            record = _file_record(data, channel_table, mine, read_data_file(data), sheet,
+                                  resample_hz)
+        except InputError as exc:
+            raise table.error(row, "file", str(exc)) from None
+        missing = sorted(every - set(record.sensor_ids))
+        if missing:
+            raise table.error(row, "file", f"{data.name} records no channel of sensor "
+                              f"{missing[0]!r}; a run records every sensor of the channel "
+                              "table (a workbook's run sheet has a column for each)")
+        return record, f"of {data.name}"
+
+    return read_runs_table(csv_sheet(path), vehicles, record_of, record_column="file")

@@ -396,11 +396,26 @@ def _read_modes(sheet: Sheet, sensors: tuple[S.Sensor, ...]) -> S.MeasuredModes:
 def _read_runs(
     sheet: Sheet, book: Book, sensors, test_info: S.TestInfo, vehicles: dict[str, S.Vehicle]
 ) -> tuple[S.Run, ...]:
-    table = read_table(sheet, S.RUN_COLUMNS)
+    records: dict[str, S.Record] = {}
+
+    def record_of(table: Table, row: int) -> tuple[S.Record, str]:
+        record = _run_record(table, row, book, sensors, test_info, records)
+        return record, f"in sheet {record.sheet!r}"
+
+    return read_runs_table(sheet, vehicles, record_of)
+
+
+def read_runs_table(sheet: Sheet, vehicles: dict[str, S.Vehicle], record_of,
+                    record_column: str = "record_sheet") -> tuple[S.Run, ...]:
+    """The runs of a table with the ``runs`` sheet's columns (``record_column`` in place of
+    ``record_sheet``: the importer's runs table names each run's logger ``file``).
+    ``record_of(table, row)`` gives the row's record and the words that say where it is (its
+    sheet, its file)."""
+    columns = tuple(record_column if c == "record_sheet" else c for c in S.RUN_COLUMNS)
+    table = read_table(sheet, columns)
     ids = [table.text(r, "run_id", "a run id") for r in table.rows]
     _unique(table, "run_id", ids, "run id")
     vehicle_by_norm = {norm(v): v for v in vehicles}
-    records: dict[str, S.Record] = {}
     runs = []
     for row, run_id in zip(table.rows, ids, strict=True):
         vehicle = table.text(row, "vehicle_id", "a vehicle_id of sheet 'vehicles'")
@@ -420,13 +435,13 @@ def _read_runs(
                 f"{show(table.value(row, 'direction'))} is not a direction; expected +1 "
                 "(towards +x) or -1 (towards -x)",
             )
-        record = _run_record(table, row, book, sensors, test_info, records)
+        record, where = record_of(table, row)
         entry = table.number(row, "entry_time_s", "a record time in s")
         if not record.time_s[0] <= entry <= record.time_s[-1]:
             raise table.error(
                 row,
                 "entry_time_s",
-                f"{entry:.10g} s is outside the record in sheet {record.sheet!r} "
+                f"{entry:.10g} s is outside the record {where} "
                 f"({record.time_s[0]:.10g} to {record.time_s[-1]:.10g} s)",
             )
         runs.append(

@@ -135,6 +135,12 @@ class Record:
     def n_samples(self) -> int:
         return int(self.time_s.size)
 
+    def constant_sensors(self) -> tuple[str, ...]:
+        """The sensors whose every sample is the same (a dead channel: no variance, so no
+        error model can weigh it)."""
+        dead = np.ptp(self.data, axis=0) == 0 if self.n_samples else np.zeros(0, bool)
+        return tuple(sid for sid, d in zip(self.sensor_ids, dead) if d)
+
     @property
     def duration_s(self) -> float:
         """Time between the first and the last sample, s."""

@@ -126,34 +126,30 @@ def test_an_ssi_that_cannot_fit_is_refused_with_its_estimate(tmp_path, capsys):
     assert "SSI-cov of" in line and "needs about" in line and "--max-memory-gb" in line
 
 
-def test_update_model_refuses_a_dead_run_channel_before_the_updating(tmp_path, capsys,
-                                                                     monkeypatch):
-    """A constant channel in a truck run's record: ``update_model.py`` stops before any FE
-    run, in one line naming the workbook, the sheet, the run and the sensor (the run was
-    otherwise reported after the updating as "no particle has a finite likelihood")."""
-    import importlib
+
+
+def test_a_dead_run_channel_fails_that_run_only_and_names_the_sensor():
+    """A constant channel in one truck run's record (a dead sensor): the main job's unit of
+    work for that run (``workbook_runs._identify_run``, one per run) returns a failure whose
+    reason names the workbook, the sheet, the run and the sensor, found before any FE work
+    (the bridge is not even looked at); the job then writes the calibration and the other
+    runs (issue 11 item 7). Before, the run failed after its sampling with "tempered SMC: no
+    particle has a finite likelihood", naming nothing."""
     from dataclasses import replace
 
-    from fe_update.cli.main_job import main as main_job
-    from fe_update.workbook import read_workbook, write_workbook
-
-    calibrate = importlib.import_module("fe_update.updating.calibrate")  # the module
+    from fe_update.identify import workbook_runs
+    from fe_update.identify.options import IdentifyOptions
+    from fe_update.workbook import read_workbook
 
     wb = read_workbook(ROOT / "field_data" / "example_bridge.xlsx")
-    run = wb.runs[1]
-    data = run.record.data.copy()
+    bad = wb.runs[1]
+    data = bad.record.data.copy()
     data[:, 3] = 0.0
-    runs = tuple(replace(r, record=replace(r.record, data=data)) if r is run else r
-                 for r in wb.runs)
-    path = tmp_path / "dead.xlsx"
-    write_workbook(path, replace(wb, path=str(path), runs=runs))
-    def no_updating(*args, **kwargs):
-        raise AssertionError("the updating started")
-
-    monkeypatch.setattr(calibrate, "update_bridge_model", no_updating)
-    assert main_job([str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith(f"error: {path}: sheet '{run.record.sheet}' "
-                                               f"(run '{run.run_id}'): sensor "
-                                               f"'{run.record.sensor_ids[3]}' is constant")
-    assert not (tmp_path / "out").exists()
+    bad = replace(bad, record=replace(bad.record, data=data))
+    wb = replace(wb, runs=(wb.runs[0], bad, *wb.runs[2:]))
+    no_bridge = object()  # any FE work would fail on it
+    out = workbook_runs._identify_run((wb, no_bridge, IdentifyOptions(), None), (bad.run_id, 0))
+    assert isinstance(out, workbook_runs.RunFailure) and out.run_id == bad.run_id
+    assert out.reason.startswith(f"{wb.path}: sheet '{bad.record.sheet}' (run "
+                                 f"'{bad.run_id}'): sensor '{bad.record.sensor_ids[3]}' is "
+                                 "constant (no signal)")

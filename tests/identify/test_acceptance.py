@@ -231,6 +231,7 @@ def test_the_oracle_road_is_the_generators():
     the error-free profile drawn with it is the road the records were made on; it differs
     from the survey by the truth file's measured error (0.28-0.31 mm RMS over the tracks)."""
     nominal = load_model(ROOT / "models" / "example_bridge.toml")
+    assert len(MODEL1) == 5 and len(MODEL3) == 1, (MODEL1, MODEL3)
     for case in MODEL1 + MODEL3:
         truth = json.loads((DATA / f"{case}.truth.json").read_text())
         surveyed, exact = case_roads(nominal, truth)

@@ -40,6 +40,7 @@ def test_smc_report_has_fit_prior_posterior_and_predictive_band(tmp_path):
     info = dict(zip(sheets["info"].iloc[:, 0], sheets["info"].iloc[:, 1]))
     assert info[f"noise_std_m_s2_{sid}"] == pytest.approx(d.sigma_hat[0], rel=1e-9)
     assert info["prior_columns"] == "the prior's 2.5 % and 97.5 % quantiles"
+    assert "prior_lower / prior_upper" not in html  # the page's headers say it
     doc = json.loads((tmp_path / "identification.json").read_text())
     assert doc["method"] == "smc" and doc["fit"]["verdict"] == d.verdict
 

@@ -237,7 +237,11 @@ def test_time_in_ms_unmapped_columns_and_mm_units(tmp_path):
     assert wb.test_info.sampling_rate_hz == FS
     np.testing.assert_allclose(wb.ambient.data[:, 1], SIGNALS["A2"] * 1e-3, rtol=1e-12)
     np.testing.assert_allclose(wb.ambient.data[:, 0], SIGNALS["A1"] * G, rtol=1e-12)
-    path.write_text(path.read_text().replace("time_ms", "time_min", 1))
+    text = path.read_text()  # its time column holds milliseconds
+    for name in ("Timestamp", "Time/s", "time [s]"):  # seconds by name: 1000 x the step
+        path.write_text(text.replace("time_ms", name, 1))
+        assert import_workbook([path], _map(tmp_path)).test_info.sampling_rate_hz == FS / 1e3
+    path.write_text(text.replace("time_ms", "time_min", 1))
     with pytest.raises(InputError, match="time column 'time_min': unit 'min' is not "
                                          "supported"):
         import_workbook([path], _map(tmp_path))
@@ -344,7 +348,7 @@ def test_bad_truck_tables_are_one_line_naming_file_row_and_column(tmp_path):
     with pytest.raises(InputError, match="runs.csv: truck runs need their vehicles"):
         import_workbook([ambient], _map(tmp_path), runs_table=runs)
     cases = [({"vehicle": "T9"}, ("runs.csv, row 2, column 'vehicle_id': 'T9' is not a "
-                                  "vehicle_id of the vehicles table")),
+                                  "vehicle_id of sheet 'vehicles'")),
              ({"entry": "9.5"}, ("runs.csv, row 2, column 'entry_time_s': 9.5 s is outside "
                                  "the record of pass1.tdms"))]
     for change, message in cases:
@@ -356,3 +360,99 @@ def test_bad_truck_tables_are_one_line_naming_file_row_and_column(tmp_path):
     runs.write_text(runs.read_text().replace(",40.0,", ",-40,"))
     with pytest.raises(InputError, match="runs.csv, row 2, column 'speed_kmh'"):
         import_workbook([ambient], _map(tmp_path), runs_table=runs, vehicles_table=vehicles)
+
+
+def test_run_files_are_named_by_their_row_and_their_ids_make_valid_sheets(tmp_path):
+    """A run's logger-file problems name the runs table's row and column; a run id with
+    characters a sheet name cannot hold (``R/1``) gets the sheet ``run_R_1`` (it was a
+    ValueError traceback), and two ids that would make one sheet are refused; a run file
+    that records only some sensors, or whose rate differs, is refused naming it."""
+    ambient = write_csv(tmp_path / "ambient.csv")
+    write_tdms(tmp_path / "pass1.tdms")
+    runs, vehicles, _ = _truck_tables(tmp_path)
+
+    def imported(text):
+        runs.write_text(text)
+        return import_workbook([ambient], _map(tmp_path), runs_table=runs,
+                               vehicles_table=vehicles)
+
+    header = "run_id,file,vehicle_id,speed_kmh,lane_y_m,direction,entry_time_s\n"
+    with pytest.raises(InputError, match=r"runs.csv, row 2, column 'file': .*nofile.tdms: no "
+                                         "such file"):
+        imported(header + "R1,nofile.tdms,T1,40,-1.5,1,1.0\n")
+    wb = imported(header + "R/1,pass1.tdms,T1,40,-1.5,1,1.0\n")
+    assert wb.runs[0].record_sheet == "run_R_1" and wb.runs[0].run_id == "R/1"
+    long = "X" * 28
+    with pytest.raises(InputError, match=r"runs.csv, row 3, column 'run_id': .* makes the record "
+                                         r"sheet .* as the run in row 2 does"):
+        imported(header + f"{long}A,pass1.tdms,T1,40,-1.5,1,1.0\n"
+                          f"{long}B,pass1.tdms,T1,40,-1.5,1,1.0\n")
+    write_tdms(tmp_path / "two.tdms", {"A1": SIGNALS["A1"], "A2": SIGNALS["A2"]})
+    with pytest.raises(InputError, match=r"runs.csv, row 2, column 'file': two.tdms records no "
+                                         "channel of sensor 'S3'"):
+        table = _table(tmp_path / "map2.csv", [
+            ("A1", "S1", 4.0, 0.0, "g", ""), ("A2", "S2", 8.0, 0.5, "m/s2", ""),
+            ("A3", "S3", 12.0, 1.0, "g", "ambient.csv")],
+            header=("channel", "sensor_id", "x_m", "y_m", "unit", "file"))
+        runs.write_text(header + "R1,two.tdms,T1,40,-1.5,1,1.0\n")
+        import_workbook([ambient], table, runs_table=runs, vehicles_table=vehicles)
+    t2 = np.arange(2 * N) / (2 * FS)
+    write_tdms(tmp_path / "fast.tdms", {n: np.interp(t2, T, d) for n, d in SIGNALS.items()},
+               {n: 1 / (2 * FS) for n in SIGNALS})
+    with pytest.raises(InputError, match=r"different rates \(ambient.csv 100 Hz, fast.tdms "
+                                         r"200 Hz\)"):
+        imported(header + "R1,fast.tdms,T1,40,-1.5,1,1.0\n")
+
+
+def test_case_of_references_and_a_channel_twice_with_an_empty_file_cell(tmp_path):
+    """The workbook compares sensor ids without case (``--references ref`` for ``REF``
+    imported before and must still); a channel on two sensors is refused also when one of
+    its rows leaves the ``file`` cell empty (that row is every file)."""
+    write_csv(tmp_path / "s1.csv", {"A1": SIGNALS["A1"], "A2": SIGNALS["A2"]})
+    write_csv(tmp_path / "s2.csv", {"A1": SIGNALS["A1"], "A2": SIGNALS["A3"]})
+    table = _table(tmp_path / "map.csv", [
+        ("A1", "REF", 6.0, 0.0, "m/s2", ""), ("A2", "S1", 2.0, 1.0, "g", "s1.csv"),
+        ("A2", "S2", 10.0, 1.0, "g", "s2.csv")],
+        header=("channel", "sensor_id", "x_m", "y_m", "unit", "file"))
+    wb = import_workbook([tmp_path / "s1.csv", tmp_path / "s2.csv"], table, references=("ref",))
+    assert wb.setups[0].reference_ids == ("REF",)
+    twice = _table(tmp_path / "twice.csv", [
+        ("A1", "S1", 1.0, 0.0, "g", ""), ("A1", "S4", 2.0, 0.0, "g", "s1.csv")],
+        header=("channel", "sensor_id", "x_m", "y_m", "unit", "file"))
+    with pytest.raises(InputError, match="row 3, column 'channel': 'A1' is mapped to a second "
+                                         r"sensor \(already in row 2\)"):
+        import_workbook([tmp_path / "s1.csv"], twice)
+
+
+def test_cli_imports_truck_runs_and_refuses_what_the_reader_would(tmp_path, monkeypatch,
+                                                                 capsys):
+    """``fe-update import --runs --vehicles --profile``: exit 0, the summary line counts the
+    runs, the workbook reads back with them. A workbook the reader would refuse is not
+    written: the read-back's refusal is one line naming the output (forced here by a reader
+    that refuses)."""
+    from fe_update.cli import main
+
+    ambient = write_csv(tmp_path / "ambient.csv")
+    write_tdms(tmp_path / "pass1.tdms")
+    runs, vehicles, profile = _truck_tables(tmp_path)
+    out = tmp_path / "wb.xlsx"
+    res = subprocess.run([sys.executable, "-m", "fe_update", "import", str(out), str(ambient),
+                          "--channels", str(_map(tmp_path)), "--runs", str(runs),
+                          "--vehicles", str(vehicles), "--profile", str(profile), "--quiet"],
+                         capture_output=True, text=True, check=False, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert "1 truck run(s), profile" in res.stdout and "no truck runs" not in res.stdout
+    assert [r.run_id for r in read_workbook(out).runs] == ["R1"]
+
+    def refusing(path, *a, **k):
+        raise InputError(f"{path}: sheet 'runs', row 2: refused")
+
+    monkeypatch.setattr("fe_update.workbook.read_workbook", refusing)
+    out2 = tmp_path / "wb2.xlsx"
+    code = main(["import", str(out2), str(ambient), "--channels", str(_map(tmp_path)),
+                 "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and not out2.exists() and len(err) == 1
+    assert err[0].startswith(f"error: {out2}: the imported workbook would not be valid: wb2.xlsx: "
+                             "sheet 'runs', row 2: refused")
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".wb2")]
