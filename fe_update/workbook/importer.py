@@ -537,7 +537,8 @@ def _run_files(path) -> list[Path]:
     """The logger files the runs table names (its ``file`` column), as paths."""
     from fe_update.workbook.sheets import read_table
 
-    table = read_table(csv_sheet(path), ("file",))
+    columns = tuple("file" if c == "record_sheet" else c for c in S.RUN_COLUMNS)
+    table = read_table(csv_sheet(path), columns)
     return [_run_file(path, table, row) for row in table.rows]
 
 
@@ -574,8 +575,9 @@ def _read_runs_table(path, vehicles: dict, channel_table, rows, sensors, resampl
         sheet = f"run_{run_id}".translate(_NOT_IN_SHEET_NAMES)[:31]
         if sheet.lower() in sheets:
             raise table.error(row, "run_id", f"{run_id!r} makes the record sheet {sheet!r}, as "
-                              f"the run in row {sheets[sheet.lower()] + 1} does; shorten the "
-                              "run ids so they differ in their first 27 characters")
+                              f"the run in row {sheets[sheet.lower()] + 1} does (a sheet name "
+                              "holds 31 characters, none of []:*?/\\); give the runs ids "
+                              "that differ there")
         sheets[sheet.lower()] = row
         mine = [r for r in rows if not r.file or r.file.lower() == data.name.lower()]
         try:
