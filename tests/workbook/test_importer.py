@@ -114,17 +114,23 @@ def test_different_rates_refused_unless_resampling_is_asked(tmp_path):
     np.testing.assert_allclose(wb.ambient.data[mid, 2], _expected()[mid, 2], atol=2e-3 * G * 0.005)
 
 
-def test_multi_file_import_makes_setups(tmp_path):
-    """Two files, one reference channel each plus roving ones (the file column): a setups
-    sheet naming both records and the reference; values as written."""
+def _two_setups(tmp_path):
+    """Two setup files (a reference channel A1 in both, a roving A2 in each) and their
+    channel table (the file column)."""
     write_csv(tmp_path / "setup1.csv", {"A1": SIGNALS["A1"], "A2": SIGNALS["A2"]})
     write_csv(tmp_path / "setup2.csv", {"A1": SIGNALS["A1"], "A2": SIGNALS["A3"]})
     table = _table(tmp_path / "map.csv", [
         ("A1", "REF", 6.0, 0.0, "m/s2", ""), ("A2", "S1", 2.0, 1.0, "g", "setup1.csv"),
         ("A2", "S2", 10.0, 1.0, "g", "setup2.csv")],
         header=("channel", "sensor_id", "x_m", "y_m", "unit", "file"))
-    wb = import_workbook([tmp_path / "setup1.csv", tmp_path / "setup2.csv"], table,
-                         references=("REF",))
+    return [tmp_path / "setup1.csv", tmp_path / "setup2.csv"], table
+
+
+def test_multi_file_import_makes_setups(tmp_path):
+    """Two files, one reference channel each plus roving ones (the file column): a setups
+    sheet naming both records and the reference; values as written."""
+    files, table = _two_setups(tmp_path)
+    wb = import_workbook(files, table, references=("REF",))
     from fe_update.workbook import write_workbook
 
     write_workbook(tmp_path / "ms.xlsx", wb)
@@ -408,20 +414,15 @@ def test_case_of_references_and_a_channel_twice_with_an_empty_file_cell(tmp_path
     """The workbook compares sensor ids without case (``--references ref`` for ``REF``
     imported before and must still); a channel on two sensors is refused also when one of
     its rows leaves the ``file`` cell empty (that row is every file)."""
-    write_csv(tmp_path / "s1.csv", {"A1": SIGNALS["A1"], "A2": SIGNALS["A2"]})
-    write_csv(tmp_path / "s2.csv", {"A1": SIGNALS["A1"], "A2": SIGNALS["A3"]})
-    table = _table(tmp_path / "map.csv", [
-        ("A1", "REF", 6.0, 0.0, "m/s2", ""), ("A2", "S1", 2.0, 1.0, "g", "s1.csv"),
-        ("A2", "S2", 10.0, 1.0, "g", "s2.csv")],
-        header=("channel", "sensor_id", "x_m", "y_m", "unit", "file"))
-    wb = import_workbook([tmp_path / "s1.csv", tmp_path / "s2.csv"], table, references=("ref",))
+    files, table = _two_setups(tmp_path)
+    wb = import_workbook(files, table, references=("ref",))
     assert wb.setups[0].reference_ids == ("REF",)
     twice = _table(tmp_path / "twice.csv", [
-        ("A1", "S1", 1.0, 0.0, "g", ""), ("A1", "S4", 2.0, 0.0, "g", "s1.csv")],
+        ("A1", "S1", 1.0, 0.0, "g", ""), ("A1", "S4", 2.0, 0.0, "g", "setup1.csv")],
         header=("channel", "sensor_id", "x_m", "y_m", "unit", "file"))
     with pytest.raises(InputError, match="row 3, column 'channel': 'A1' is mapped to a second "
                                          r"sensor \(already in row 2\)"):
-        import_workbook([tmp_path / "s1.csv"], twice)
+        import_workbook(files[:1], twice)
 
 
 def test_cli_imports_truck_runs_and_refuses_what_the_reader_would(tmp_path, monkeypatch,
