@@ -5,6 +5,7 @@ CSV), converted by hand (g x 9.80665). Nothing is compared with the importer's o
 """
 
 import csv
+import re
 import subprocess
 import sys
 
@@ -457,3 +458,51 @@ def test_cli_imports_truck_runs_and_refuses_what_the_reader_would(tmp_path, monk
     assert err[0].startswith(f"error: {out2}: the imported workbook would not be valid: wb2.xlsx: "
                              "sheet 'runs', row 2: refused")
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".wb2")]
+
+
+def _xlsx_named_csv(path):
+    import openpyxl
+
+    book = openpyxl.Workbook()
+    book.active.append(["time_s", "A1"])
+    book.save(path)
+
+
+def _preamble(path):
+    path.write_text("Logger XY-12 export\nstart 2026-11-12 10:00\n" + "time_s,A1,A2,A3\n" +
+                    "".join(f"{t},{a},{b},{c}\n" for t, a, b, c in
+                            zip(T, *(SIGNALS[n] for n in ("A1", "A2", "A3")))))
+
+
+def _semicolons(path):
+    path.write_text("time_s;A1;A2;A3\n" + "".join(
+        f"{t};{a};{b};{c}\n".replace(".", ",") for t, a, b, c in
+        zip(T, *(SIGNALS[n] for n in ("A1", "A2", "A3")))))
+
+
+def _empty_tdms(path):
+    with TdmsWriter(str(path)) as w:
+        w.write_segment([])
+
+
+def _csv_named_uff(path):
+    write_csv(path.with_suffix(".csv"))
+    path.write_bytes(path.with_suffix(".csv").read_bytes())
+
+
+@pytest.mark.parametrize("make, name, fragment", [
+    (_xlsx_named_csv, "rec.csv", "is not a text (CSV) file"),
+    (_preamble, "rec.csv", "the first line must be the header of column names"),
+    (_semicolons, "rec.csv", "the columns are separated by ';'; expected commas"),
+    (_empty_tdms, "rec.tdms", "holds no channels"),
+    (_csv_named_uff, "rec.uff", "not a universal file of measured time data"),
+])
+def test_a_file_that_is_not_what_its_name_says_is_one_line(tmp_path, make, name, fragment):
+    """Files a logger export or a rename gives: an xlsx named .csv (it was a
+    UnicodeDecodeError traceback), a preamble above the header (pandas' ParserError text
+    alone), semicolons and decimal commas (read as one column), an empty TDMS (it blamed the
+    channel table), a CSV named .uff. Each is one line naming the file and what it is."""
+    make(tmp_path / name)
+    with pytest.raises(InputError, match=re.escape(fragment)) as err:
+        import_workbook([tmp_path / name], _map(tmp_path))
+    assert "\n" not in str(err.value) and name in str(err.value)
