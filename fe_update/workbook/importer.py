@@ -68,7 +68,7 @@ class RawChannel:
     dt: float
     t0: float
     where: str                    # "column 'A3'", "dataset 4", "channel 'g/a'"
-    bad_cell: str = ""            # CSV: "row 5: 'x'", the first cell that is not a number
+    bad_cell: str = ""            # CSV: "row 5, column 'A2': 'x'", its first non-number
     also: str = ""                # another dataset of the file with the same name (UFF)
     unit: str = ""                # the unit the file states (TDMS unit_string, UFF label)
 
@@ -195,11 +195,11 @@ def _read_csv(path: Path) -> dict[str, RawChannel]:
         values = pd.to_numeric(frame.iloc[:, j], errors="coerce").to_numpy(float)
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
-            bad_cells[name] = f"row {int(bad[0]) + 2}: {frame.iloc[int(bad[0]), j]!r}"
+            bad_cells[name] = (f"row {int(bad[0]) + 2}, column {name!r}: "
+                               f"{frame.iloc[int(bad[0]), j]!r}")
         block[name] = values
     if time_col in bad_cells:
-        raise InputError(f"{path}: {bad_cells[time_col].replace(':', f', column {time_col!r}:', 1)}"
-                         " is not a number")
+        raise InputError(f"{path}: {bad_cells[time_col]} is not a number")
     t = block.pop(time_col) * _time_scale(path, time_col)
     dt = _even_step(path, t, f"column {time_col!r}")
     return {name: RawChannel(name, v, dt, float(t[0]), f"column {name!r}",
@@ -373,8 +373,9 @@ def _file_record(path, table_path, rows, channels, sheet: str,
     record = S.Record(sheet=sheet, time_s=np.round(np.arange(data.shape[0]) / fs, 9),
                       data=data, sensor_ids=tuple(r.sensor_id for r, _ in picked),
                       sampling_rate_hz=fs)
+    dead = set(record.constant_sensors())
     for r, ch in picked:
-        if r.sensor_id in record.constant_sensors():
+        if r.sensor_id in dead:
             raise _map_error(table_path, r.row, "channel", f"{path}: {ch.where} (sensor "
                              f"{r.sensor_id!r}) is constant ({ch.data[0]:g} in every sample): "
                              "a dead channel; leave it out of the channel table")
@@ -390,8 +391,7 @@ def _checked(path, ch: RawChannel) -> RawChannel:
     if ch.data.size == 0:
         raise InputError(f"{path}: {ch.where} holds no samples")
     if ch.bad_cell:
-        row, text = ch.bad_cell.split(": ", 1)
-        raise InputError(f"{path}: {row}, column {ch.name!r}: {text} is not a number")
+        raise InputError(f"{path}: {ch.bad_cell} is not a number")
     bad = np.flatnonzero(~np.isfinite(ch.data))
     if bad.size:
         raise InputError(f"{path}: {ch.where}, sample {int(bad[0]) + 1} (t = "
@@ -456,9 +456,9 @@ def import_workbook(data_paths, channel_table, *, references=(), resample_hz=Non
                                                           rows, sensors, resample_hz)
     profile = None
     if profile_table is not None:
-        from fe_update.workbook.reader import _read_profile
+        from fe_update.workbook.reader import read_profile_table
 
-        profile = _read_profile(csv_sheet(profile_table))
+        profile = read_profile_table(csv_sheet(profile_table))
     rates = dict(zip(data_paths + run_files, [rec.sampling_rate_hz for rec in records] +
                      [r.record.sampling_rate_hz for r in runs]))
     if len({round(f, 9) for f in rates.values()}) > 1:
@@ -553,9 +553,9 @@ def _vehicles(vehicles_table, runs_table) -> dict:
             raise InputError(f"{runs_table}: truck runs need their vehicles: give the "
                              "vehicles table too (--vehicles VEHICLES.csv)")
         return {}
-    from fe_update.workbook.reader import _read_vehicles
+    from fe_update.workbook.reader import read_vehicles_table
 
-    return _read_vehicles(csv_sheet(vehicles_table))
+    return read_vehicles_table(csv_sheet(vehicles_table))
 
 
 def _read_runs_table(path, vehicles: dict, channel_table, rows, sensors, resample_hz

@@ -86,14 +86,14 @@ def read_workbook(path: str | os.PathLike, engine: str = "auto") -> S.FieldWorkb
             sheet = book.read(ambient_name)
             if (modes is None and not setups) or _has_rows(sheet):
                 ambient = _read_record(sheet, sensors, test_info)
-        vehicles = _optional(book, S.SHEET_VEHICLES, _read_vehicles) or {}
+        vehicles = _optional(book, S.SHEET_VEHICLES, read_vehicles_table) or {}
         runs = (
             _optional(
                 book, S.SHEET_RUNS, lambda sh: _read_runs(sh, book, sensors, test_info, vehicles)
             )
             or ()
         )
-        profile = _optional(book, S.SHEET_PROFILE, _read_profile)
+        profile = _optional(book, S.SHEET_PROFILE, read_profile_table)
         return S.FieldWorkbook(
             path=str(path),
             test_info=test_info,
@@ -283,7 +283,7 @@ def _blank(table: Table, row: int, name: str) -> bool:
     return is_empty(table.value(row, name))
 
 
-def _read_vehicles(sheet: Sheet) -> dict[str, S.Vehicle]:
+def read_vehicles_table(sheet: Sheet) -> dict[str, S.Vehicle]:
     table = read_table(sheet, S.VEHICLE_COLUMNS)
     ids = [table.text(r, "vehicle_id", "a vehicle id") for r in table.rows]
     _unique(table, "vehicle_id", ids, "vehicle id")
@@ -308,7 +308,7 @@ def _read_vehicles(sheet: Sheet) -> dict[str, S.Vehicle]:
     return vehicles
 
 
-def _read_profile(sheet: Sheet) -> S.Profile:
+def read_profile_table(sheet: Sheet) -> S.Profile:
     table = read_table(sheet, S.PROFILE_COLUMNS, S.PROFILE_OPTIONAL_COLUMNS)
     names = [n for n in S.PROFILE_COLUMNS + S.PROFILE_OPTIONAL_COLUMNS if table.has(n)]
     block = float_block(table, [table.index(n) for n in names], "expected a number")
